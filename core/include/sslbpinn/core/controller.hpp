@@ -1,0 +1,312 @@
+// The SS-LbPINN adaptive controller (and its baseline): control law, prediction error, update laws.
+//
+// One step(): tau from the current estimates, then the estimates advanced by dt (forward Euler)
+// with derivatives computed at t. Everything is fixed-size and lives in the object: no heap,
+// no exceptions, no virtual calls.
+#pragma once
+
+#include <array>
+#include <cmath>
+
+#include <Eigen/Core>
+
+#include "sslbpinn/core/controller_config.hpp"
+#include "sslbpinn/core/dense_solve.hpp"
+#include "sslbpinn/core/projection.hpp"
+#include "sslbpinn/core/tanh_net.hpp"
+#include "sslbpinn/core/types.hpp"
+
+namespace sslbpinn::core {
+
+template <int N, BiasNode Bias = BiasNode::appended, TanhKind Tanh = TanhKind::fast, int Width = 7,
+          int Hidden = 3>
+class Controller {
+ public:
+  static constexpr int kJoints = N;
+  using NetM = TanhNet<N, N * N, Width, Hidden, Bias, Tanh>;      // q -> vec(M)
+  using NetC = TanhNet<2 * N, N * N, Width, Hidden, Bias, Tanh>;  // [q; qd] -> vec(C)
+  using NetF = TanhNet<N, N, Width, Hidden, Bias, Tanh>;          // qd -> F
+  using NetG = TanhNet<N, N, Width, Hidden, Bias, Tanh>;          // q -> G
+  using Config = ControllerConfig<N>;
+  using VecN = Vec<N>;
+  using VecNN = Vec<N * N>;
+
+  struct Weights {
+    typename NetM::Theta M = NetM::Theta::Zero();
+    typename NetC::Theta C = NetC::Theta::Zero();
+    typename NetF::Theta F = NetF::Theta::Zero();
+    typename NetG::Theta G = NetG::Theta::Zero();
+  };
+
+  // Weight derivatives of one tick (projected), named after the networks.
+  struct WeightRates {
+    typename NetM::Theta M = NetM::Theta::Zero();
+    typename NetC::Theta C = NetC::Theta::Zero();
+    typename NetF::Theta F = NetF::Theta::Zero();
+    typename NetG::Theta G = NetG::Theta::Zero();
+  };
+
+  // What the last step computed, at its time t (before the states were advanced).
+  struct Diagnostics {
+    VecN e = VecN::Zero(), edot = VecN::Zero(), r = VecN::Zero(), tau = VecN::Zero();
+    VecNN phi_M = VecNN::Zero(), phi_C = VecNN::Zero();
+    VecN phi_F = VecN::Zero(), phi_G = VecN::Zero();
+    VecNN dphi_M_dx_qd = VecNN::Zero();  // (dPhi_M/dx) qd
+    double etilde = 0.0;                 // -Ehat (E = 0 by skew symmetry)
+    double ehat_dot = 0.0;
+    double skew_residual = 0.0;  // (xi^T kron xi^T)((dPhi_M/dx) qd - 2 Phi_C): what Ehat tracks
+    double loop_gain = 0.0;      // Gamma_M |H_w thetadot| / |thetadot| (when monitored)
+  };
+
+  struct Counters {
+    ProjectionCounters M, C, F, G;
+    long loop_not_contracting = 0;  // ticks on which the algebraic-loop iteration may diverge
+    long loop_solve_singular = 0;   // exact_solve ticks that fell back to previous_tick
+    long ticks = 0;
+  };
+
+  explicit Controller(const Config& config = Config{}) noexcept { configure(config); }
+
+  // Changes gains and options; the adaptive states are kept.
+  void configure(const Config& config) noexcept {
+    cfg_ = config;
+    xixi_ = vec_outer(cfg_.gains.xi, cfg_.gains.xi);
+    const double ones_xi = cfg_.gains.xi.sum();
+    s_ = cfg_.scalar_terms == ScalarTerms::ones_vector ? ones_xi * ones_xi : 1.0;
+  }
+  [[nodiscard]] const Config& config() const noexcept { return cfg_; }
+
+  // Initial weights; resets Ehat, the previous weight rates and the counters.
+  void reset(const Weights& w) noexcept {
+    w_ = w;
+    rates_ = WeightRates{};
+    ehat_ = 0.0;
+    diag_ = Diagnostics{};
+    counters_ = Counters{};
+  }
+
+  // Overrides the prediction-error state (Ehat and the previous tick's thetadot_M).
+  void set_prediction_state(double ehat, const typename NetM::Theta& thetadot_M_prev) noexcept {
+    ehat_ = ehat;
+    rates_.M = thetadot_M_prev;
+  }
+
+  [[nodiscard]] const Weights& weights() const noexcept { return w_; }
+  [[nodiscard]] const WeightRates& weight_rates() const noexcept { return rates_; }
+  [[nodiscard]] double ehat() const noexcept { return ehat_; }
+  [[nodiscard]] const Diagnostics& diagnostics() const noexcept { return diag_; }
+  [[nodiscard]] const Counters& counters() const noexcept { return counters_; }
+
+  // Estimates at the last step's state, as matrices.
+  [[nodiscard]] Mat<N> M_hat() const noexcept { return unvec<N>(diag_.phi_M); }
+  [[nodiscard]] Mat<N> C_hat() const noexcept { return unvec<N>(diag_.phi_C); }
+
+  // One tick: returns tau and advances thetahat and Ehat by dt.
+  const VecN& step(const JointState<N>& m, const DesiredSample<N>& d, double dt) noexcept {
+    const Gains<N>& g = cfg_.gains;
+    Diagnostics& D = diag_;
+    D.e = m.q - d.q;
+    D.edot = m.qd - d.qd;
+    D.r = D.edot + g.alpha * D.e;
+    const VecN a_C = d.qd - g.alpha * D.e;      // Q_C = a_C^T kron I
+    const VecN a_M = d.qdd - g.alpha * D.edot;  // Q_M = a_M^T kron I
+
+    Vec<2 * N> x_C;
+    x_C << m.q, m.qd;
+    D.phi_M = NetM::forward(w_.M, m.q, cache_M_);
+    D.phi_C = NetC::forward(w_.C, x_C, cache_C_);
+    D.phi_F = NetF::forward(w_.F, m.qd, cache_F_);
+    if (cfg_.gravity_net) {
+      D.phi_G = NetG::forward(w_.G, m.q, cache_G_);
+    } else {
+      D.phi_G.setZero();
+    }
+
+    const double sliding = g.k2 + g.k3 * regressor_norm(a_C) + g.k4 * regressor_norm(a_M);
+    D.tau.noalias() = unvec<N>(D.phi_C) * a_C + unvec<N>(D.phi_M) * a_M;
+    D.tau += D.phi_G + D.phi_F - g.k1 * D.r - D.e - sliding * sign(D.r);
+
+    // Update laws. u_* = Q_*^T r = vec(r a_*^T); w = (xi kron xi) Etilde.
+    D.etilde = -ehat_;
+    const bool ss = cfg_.method == Method::sslbpinn;
+    const bool filter = ss || cfg_.shadow_prediction_error;
+    const VecNN u_M = vec_outer(D.r, a_M);
+    const VecNN u_C = vec_outer(D.r, a_C);
+    const VecNN w = (ss && cfg_.prediction_error_feedback) ? VecNN(xixi_ * D.etilde) : VecNN::Zero();
+
+    if (filter || ss) NetM::tangent(w_.M, cache_M_, m.qd, nullptr, tangent_Mx_);
+    if (ss) {
+      update_M_sslbpinn(m, u_M, w);
+      NetC::jacobian_transpose_times(w_.C, cache_C_, -2.0 * w - u_C, next_.C);
+    } else {
+      NetM::jacobian_transpose_times(w_.M, cache_M_, -u_M, next_.M);
+      NetC::jacobian_transpose_times(w_.C, cache_C_, -u_C, next_.C);
+      next_.M *= g.gamma_M;
+      D.loop_gain = 0.0;
+    }
+    next_.C *= g.gamma_C;
+    NetF::jacobian_transpose_times(w_.F, cache_F_, -D.r, next_.F);
+    next_.F *= g.gamma_F;
+    if (cfg_.gravity_net) {
+      NetG::jacobian_transpose_times(w_.G, cache_G_, -D.r, next_.G);
+      next_.G *= g.gamma_G;
+    } else {
+      next_.G.setZero();
+    }
+    if (!(ss && cfg_.algebraic_loop == AlgebraicLoop::fixed_point))  // already projected there
+      counters_.M.active += project_update(w_.M, next_.M, cfg_.bound_M);
+    counters_.C.active += project_update(w_.C, next_.C, cfg_.bound_C);
+    counters_.F.active += project_update(w_.F, next_.F, cfg_.bound_F);
+    if (cfg_.gravity_net) counters_.G.active += project_update(w_.G, next_.G, cfg_.bound_G);
+
+    // Prediction-error filter: the -Phi'_M thetadot_M term of mu cancels the weight part of
+    // d/dt Phi_M, leaving the input part (dPhi_M/dx) qd.
+    if (filter) {
+      D.dphi_M_dx_qd = tangent_Mx_.y;
+      D.skew_residual = xixi_.dot(tangent_Mx_.y - 2.0 * D.phi_C);
+      const double band = g.gamma2 + g.gamma3 + g.gamma4 * m.qd.norm();
+      D.ehat_dot = D.skew_residual + s_ * (g.gamma1 * D.etilde + band * sign(D.etilde));
+    } else {
+      D.dphi_M_dx_qd.setZero();
+      D.skew_residual = 0.0;
+      D.ehat_dot = 0.0;
+    }
+
+    // Forward Euler, then the radial clip a discrete step needs.
+    rates_ = next_;
+    w_.M += dt * rates_.M;
+    w_.C += dt * rates_.C;
+    w_.F += dt * rates_.F;
+    counters_.M.clipped += clip_to_ball(w_.M, cfg_.bound_M);
+    counters_.C.clipped += clip_to_ball(w_.C, cfg_.bound_C);
+    counters_.F.clipped += clip_to_ball(w_.F, cfg_.bound_F);
+    if (cfg_.gravity_net) {
+      w_.G += dt * rates_.G;
+      counters_.G.clipped += clip_to_ball(w_.G, cfg_.bound_G);
+    }
+    ehat_ += dt * D.ehat_dot;
+    ++counters_.ticks;
+    return D.tau;
+  }
+
+ private:
+  using ThetaM = typename NetM::Theta;
+  static constexpr int kM = NetM::kParams;
+
+  // thetadot_M = Gamma_M ((d/dt Phi'_M)^T w - Phi'_M^T u), with the chosen algebraic-loop strategy.
+  void update_M_sslbpinn(const JointState<N>& m, const VecNN& u_M, const VecNN& w) noexcept {
+    const double gm = cfg_.gains.gamma_M;
+    Diagnostics& D = diag_;
+    switch (cfg_.algebraic_loop) {
+      case AlgebraicLoop::previous_tick: {
+        NetM::tangent(w_.M, cache_M_, m.qd, &rates_.M, tangent_M_);
+        NetM::fused_adaptation_product(w_.M, &rates_.M, cache_M_, tangent_M_, -u_M, w, next_.M);
+        next_.M *= gm;
+        D.loop_gain = cfg_.monitor_loop_gain ? loop_gain(w, rates_.M) : 0.0;
+        if (D.loop_gain >= 1.0) ++counters_.loop_not_contracting;
+        break;
+      }
+      case AlgebraicLoop::fixed_point: {
+        ThetaM x = rates_.M;
+        double last_step = -1.0;
+        bool diverging = false;
+        for (int i = 0; i < cfg_.fixed_point_iterations; ++i) {
+          NetM::tangent(w_.M, cache_M_, m.qd, &x, tangent_M_);
+          NetM::fused_adaptation_product(w_.M, &x, cache_M_, tangent_M_, -u_M, w, next_.M);
+          next_.M *= gm;
+          const bool active = project_update(w_.M, next_.M, cfg_.bound_M);
+          if (i + 1 == cfg_.fixed_point_iterations) counters_.M.active += active;
+          const double step_norm = (next_.M - x).norm();
+          if (last_step >= 0.0 && step_norm > last_step) diverging = true;
+          last_step = step_norm;
+          x = next_.M;
+        }
+        D.loop_gain = 0.0;
+        counters_.loop_not_contracting += diverging;
+        break;
+      }
+      case AlgebraicLoop::exact_solve: {
+        // b = Gamma_M ((d/dt Phi'_M along (qd, 0))^T w - Phi'_M^T u); A = I - Gamma_M H_w.
+        NetM::fused_adaptation_product(w_.M, nullptr, cache_M_, tangent_Mx_, -u_M, w, next_.M);
+        next_.M *= gm;
+        Eigen::Map<Eigen::Matrix<double, kM, kM>> A(loop_matrix_.data());
+        ThetaM basis = ThetaM::Zero();
+        ThetaM column;
+        const typename NetM::Input zero_x = NetM::Input::Zero();
+        for (int j = 0; j < kM; ++j) {
+          basis(j) = 1.0;
+          NetM::tangent(w_.M, cache_M_, zero_x, &basis, tangent_H_);
+          NetM::fused_adaptation_product(w_.M, &basis, cache_M_, tangent_H_, VecNN::Zero(), w, column);
+          A.col(j) = -gm * column;
+          A(j, j) += 1.0;
+          basis(j) = 0.0;
+        }
+        ThetaM x = next_.M;
+        if (lu_solve_in_place(loop_matrix_.data(), x.data(), kM)) {
+          next_.M = x;
+        } else {
+          ++counters_.loop_solve_singular;
+          NetM::tangent(w_.M, cache_M_, m.qd, &rates_.M, tangent_M_);
+          NetM::fused_adaptation_product(w_.M, &rates_.M, cache_M_, tangent_M_, -u_M, w, next_.M);
+          next_.M *= gm;
+        }
+        D.loop_gain = 0.0;
+        break;
+      }
+    }
+  }
+
+  // Gamma_M |H_w v| / |v|: the gain of the map the previous-tick scheme iterates once.
+  double loop_gain(const VecNN& w, const ThetaM& v) noexcept {
+    const double nv = v.norm();
+    if (nv == 0.0) return 0.0;
+    const typename NetM::Input zero_x = NetM::Input::Zero();
+    NetM::tangent(w_.M, cache_M_, zero_x, &v, tangent_H_);
+    NetM::fused_adaptation_product(w_.M, &v, cache_M_, tangent_H_, VecNN::Zero(), w, hv_);
+    return cfg_.gains.gamma_M * hv_.norm() / nv;
+  }
+
+  double regressor_norm(const VecN& a) const noexcept {
+    const double n = a.norm();
+    return cfg_.regressor_norm == RegressorNorm::induced_2 ? n : std::sqrt(static_cast<double>(N)) * n;
+  }
+
+  double sign(double x) const noexcept {
+    if (cfg_.sign == SignFunction::smooth) return std::tanh(x / cfg_.sign_epsilon);
+    return static_cast<double>((x > 0.0) - (x < 0.0));
+  }
+  VecN sign(const VecN& x) const noexcept {
+    VecN s;
+    for (int i = 0; i < N; ++i) s(i) = sign(x(i));
+    return s;
+  }
+
+  // vec(a b^T) = b kron a.
+  static VecNN vec_outer(const VecN& a, const VecN& b) noexcept {
+    VecNN v;
+    for (int j = 0; j < N; ++j) v.template segment<N>(j * N) = a * b(j);
+    return v;
+  }
+
+  Config cfg_{};
+  Weights w_{};
+  WeightRates rates_{};  // the last tick's derivatives (the algebraic loop's previous value)
+  WeightRates next_{};
+  double ehat_ = 0.0;
+  double s_ = 1.0;
+  VecNN xixi_ = VecNN::Zero();
+  Diagnostics diag_{};
+  Counters counters_{};
+  typename NetM::Cache cache_M_{};
+  typename NetC::Cache cache_C_{};
+  typename NetF::Cache cache_F_{};
+  typename NetG::Cache cache_G_{};
+  typename NetM::Tangent tangent_M_{}, tangent_Mx_{}, tangent_H_{};
+  ThetaM hv_ = ThetaM::Zero();
+  std::array<double, static_cast<std::size_t>(kM) * static_cast<std::size_t>(kM)> loop_matrix_{};  // exact_solve only
+};
+
+// The paper's controller on a two-link arm.
+using PaperController = Controller<2>;
+
+}  // namespace sslbpinn::core

@@ -1,0 +1,116 @@
+// Gains and named options of the SS-LbPINN controller, with their validation.
+#pragma once
+
+#include <cmath>
+
+#include "sslbpinn/core/projection.hpp"
+#include "sslbpinn/core/types.hpp"
+
+namespace sslbpinn::core {
+
+enum class Method {
+  sslbpinn,  // update laws with the skew-symmetric prediction error
+  baseline   // Lb-PINN without the prediction-error terms (same tau, gains, weights)
+};
+
+// How d/dt Phi'_M, which depends on the thetadot_M it helps compute, is evaluated.
+enum class AlgebraicLoop {
+  previous_tick,  // use last tick's thetadot_M (default; one step of the fixed point)
+  fixed_point,    // iterate thetadot_M = f(thetadot_M) a fixed number of times
+  exact_solve     // solve (I - Gamma_M H_w) thetadot_M = b (H_w the w-weighted Hessian)
+};
+
+// The paper adds scalar terms to an n^2 vector inside (xi^T kron xi^T)(...).
+enum class ScalarTerms {
+  ones_vector,  // read as times the vector of ones: factor s = (1^T xi)^2 (default)
+  scalar        // s = 1
+};
+
+enum class SignFunction {
+  exact,  // sgn(0) = 0, as the paper defines it (default)
+  smooth  // tanh(x / sign_epsilon), against chatter on hardware
+};
+
+// Norm of the regressors (v^T kron I_n) in the sliding gains k3, k4.
+enum class RegressorNorm {
+  induced_2,  // = |v| (default)
+  frobenius   // = sqrt(n) |v|
+};
+
+template <int N>
+struct Gains {
+  double alpha = 3.8;
+  double k1 = 15.1, k2 = 0.5, k3 = 0.5, k4 = 0.3;
+  double gamma_M = 1.1, gamma_C = 11.5, gamma_F = 9.0, gamma_G = 9.0;  // Gamma_i = gamma_i I
+  double gamma1 = 186.1, gamma2 = 1.2, gamma3 = 6.5, gamma4 = 2.7;     // prediction-error filter
+  Vec<N> xi = Vec<N>::Constant(0.4);
+};
+
+template <int N>
+struct ControllerConfig {
+  Method method = Method::sslbpinn;
+  Gains<N> gains{};
+  ProjectionBound bound_M{}, bound_C{}, bound_F{}, bound_G{};
+  AlgebraicLoop algebraic_loop = AlgebraicLoop::previous_tick;
+  int fixed_point_iterations = 3;
+  ScalarTerms scalar_terms = ScalarTerms::ones_vector;
+  SignFunction sign = SignFunction::exact;
+  double sign_epsilon = 0.01;
+  RegressorNorm regressor_norm = RegressorNorm::induced_2;
+  bool gravity_net = false;  // planar arm: no G network
+  // The baseline still integrates Ehat (without feeding it back) so Etilde can be compared.
+  bool shadow_prediction_error = true;
+  // SS-LbPINN only: off keeps the full SS-LbPINN evaluation path but zeroes the Etilde seed,
+  // which must reproduce the baseline bit for bit (a test of the two code paths).
+  bool prediction_error_feedback = true;
+  // previous_tick only: estimate the loop gain Gamma_M |H_w thetadot| / |thetadot| each tick
+  // (one extra Hessian-vector product) and count ticks on which it is >= 1.
+  bool monitor_loop_gain = true;
+};
+
+// The first invalid field found, with its value and what is allowed; field == nullptr if none.
+struct ConfigIssue {
+  const char* field = nullptr;
+  double value = 0.0;
+  const char* allowed = nullptr;
+  [[nodiscard]] explicit operator bool() const noexcept { return field != nullptr; }
+};
+
+template <int N>
+[[nodiscard]] inline ConfigIssue validate(const ControllerConfig<N>& c) noexcept {
+  const auto positive = [](const char* f, double v) -> ConfigIssue {
+    if (!(std::isfinite(v) && v > 0.0)) return {f, v, "a finite number > 0"};
+    return {};
+  };
+  const auto nonnegative = [](const char* f, double v) -> ConfigIssue {
+    if (!(std::isfinite(v) && v >= 0.0)) return {f, v, "a finite number >= 0"};
+    return {};
+  };
+  const Gains<N>& g = c.gains;
+  const ConfigIssue checks[] = {
+      positive("gains.alpha", g.alpha), positive("gains.k1", g.k1), nonnegative("gains.k2", g.k2),
+      nonnegative("gains.k3", g.k3), nonnegative("gains.k4", g.k4),
+      nonnegative("gains.gamma_M", g.gamma_M), nonnegative("gains.gamma_C", g.gamma_C),
+      nonnegative("gains.gamma_F", g.gamma_F), nonnegative("gains.gamma_G", g.gamma_G),
+      nonnegative("gains.gamma1", g.gamma1), nonnegative("gains.gamma2", g.gamma2),
+      nonnegative("gains.gamma3", g.gamma3), nonnegative("gains.gamma4", g.gamma4),
+      positive("projection.theta_bar_M", c.bound_M.theta_bar),
+      positive("projection.theta_bar_C", c.bound_C.theta_bar),
+      positive("projection.theta_bar_F", c.bound_F.theta_bar),
+      positive("projection.theta_bar_G", c.bound_G.theta_bar),
+      positive("options.sign_epsilon", c.sign_epsilon)};
+  for (const ConfigIssue& i : checks)
+    if (i) return i;
+  for (int i = 0; i < N; ++i)
+    if (!(std::isfinite(g.xi(i)) && g.xi(i) > 0.0)) return {"gains.xi", g.xi(i), "finite numbers > 0"};
+  const ProjectionBound* bounds[] = {&c.bound_M, &c.bound_C, &c.bound_F, &c.bound_G};
+  for (const ProjectionBound* b : bounds)
+    if (!(b->margin > 0.0 && b->margin < 1.0))
+      return {"projection.margin", b->margin, "a number in (0, 1)"};
+  if (c.fixed_point_iterations < 1 || c.fixed_point_iterations > 100)
+    return {"options.fixed_point_iterations", static_cast<double>(c.fixed_point_iterations),
+            "an integer in [1, 100]"};
+  return {};
+}
+
+}  // namespace sslbpinn::core
