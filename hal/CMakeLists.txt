@@ -1,1 +1,16 @@
-# hal layer
+# hal: bus/actuator/clock interfaces, the SocketCAN driver, motor protocol codecs and MotorDriver.
+add_library(sslbpinn_hal STATIC
+  src/can_bus.cpp
+  src/clock.cpp
+  src/decode.cpp
+  src/joint_actuators.cpp
+  src/mit_codec.cpp
+  src/mit_limits.cpp
+  src/motor_driver.cpp
+  src/odrive_codec.cpp
+  src/socketcan_bus.cpp)
+add_library(sslbpinn::hal ALIAS sslbpinn_hal)
+target_include_directories(sslbpinn_hal PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_compile_features(sslbpinn_hal PUBLIC cxx_std_20)
+sslbpinn_warnings(sslbpinn_hal)

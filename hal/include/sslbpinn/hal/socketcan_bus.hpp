@@ -1,0 +1,65 @@
+// SocketCanBus: CanBus over a Linux raw CAN socket (classic, and FD when the interface is FD).
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "sslbpinn/hal/can_bus.hpp"
+#include "sslbpinn/hal/result.hpp"
+
+namespace sslbpinn::hal {
+
+struct SocketCanOptions {
+  // Turn on CAN_RAW_FD_FRAMES when the interface MTU is CANFD_MTU. Off: classic only.
+  bool allow_fd{true};
+};
+
+// The step of open() that failed, so the error text can say what to do about it.
+enum class SocketCanStep : std::uint8_t { socket, find_interface, interface_flags, bind, setsockopt, mtu };
+
+// The message open() returns for `err` (an errno) at `step` on interface `ifname`. Public so
+// every branch is testable on a machine whose kernel has no CAN.
+[[nodiscard]] std::string socketcan_error_message(SocketCanStep step, std::string_view ifname, int err);
+
+// One raw CAN socket, non-blocking, bound to one interface, receiving only the expected IDs
+// plus error frames. Move-only; closes the socket on destruction.
+class SocketCanBus final : public CanBus {
+ public:
+  // expected_ids: identifiers to receive (standard unless CAN_EFF_FLAG is set); an empty list
+  // receives every data frame, as candump does without a filter.
+  [[nodiscard]] static Result<SocketCanBus> open(std::string_view ifname,
+                                                 std::span<const canid_t> expected_ids,
+                                                 SocketCanOptions options = {});
+
+  SocketCanBus(SocketCanBus&& other) noexcept;
+  SocketCanBus& operator=(SocketCanBus&& other) noexcept;
+  SocketCanBus(const SocketCanBus&) = delete;
+  SocketCanBus& operator=(const SocketCanBus&) = delete;
+  ~SocketCanBus() override;
+
+  SendStatus send(const CanFrame& frame) noexcept override;
+  std::size_t receive(std::span<ReceivedFrame> out) noexcept override;
+  WaitStatus wait_readable_until(std::int64_t deadline_ns) noexcept override;
+  [[nodiscard]] CanCounters counters() const noexcept override { return counters_; }
+  [[nodiscard]] BusState state() const noexcept override { return state_; }
+  [[nodiscard]] bool fd_enabled() const noexcept override { return fd_enabled_; }
+
+  [[nodiscard]] int native_handle() const noexcept { return fd_; }
+  [[nodiscard]] int interface_index() const noexcept { return ifindex_; }
+  // errno of the last failed send/receive/wait (0 if none), for the supervisor's log.
+  [[nodiscard]] int last_errno() const noexcept { return last_errno_; }
+
+ private:
+  SocketCanBus(int fd, int ifindex, bool fd_enabled) noexcept;
+
+  int fd_{-1};
+  int ifindex_{0};
+  bool fd_enabled_{false};
+  BusState state_{BusState::error_active};
+  CanCounters counters_{};
+  int last_errno_{0};
+};
+
+}  // namespace sslbpinn::hal
