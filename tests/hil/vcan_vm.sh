@@ -71,6 +71,7 @@ set -euo pipefail
 
 PROG=vcan_vm.sh
 SELF=$(readlink -f "${BASH_SOURCE[0]}")
+GUEST_LIB=$(dirname "$SELF")/hil_guest_lib.sh   # becomes $HIL_LIB in the guest
 
 usage() { sed -n '/^# Usage:/,/^# Guest-script interface/p' "$SELF" | sed '$d; s/^# \{0,1\}//'; }
 die()  { local code=$1; shift; echo "$PROG: error: $*" >&2; exit "$code"; }
@@ -124,6 +125,7 @@ if [ "$PREPARE_ONLY" = 0 ]; then
     [[ $e =~ ^[A-Za-z_][A-Za-z0-9_]*= ]] || die 2 "--env '$e' is not NAME=VALUE"
   done
 fi
+[ -f "$GUEST_LIB" ] || die 3 "$GUEST_LIB missing (it ships next to $PROG)"
 for tool in apt-get apt-cache dpkg-deb xz ldd flock timeout md5sum base64 readelf; do
   command -v "$tool" >/dev/null || die 3 "'$tool' not found on the host"
 done
@@ -387,49 +389,6 @@ INIT_EOF
   chmod 755 "$1"
 }
 
-# shellcheck disable=SC2016
-write_guest_lib() {  # helpers for guest scripts; also used by run_hil.sh natively
-  cat >"$1" <<'LIB_EOF'
-# HIL guest-script helpers (POSIX sh): . "$HIL_LIB"
-hil_log() { echo "[hil] $*"; }
-
-# hil_receivers IFACE: number of CAN receivers (sockets x filters) registered on IFACE.
-hil_receivers() {
-  cat /proc/net/can/rcvlist_* 2>/dev/null | awk -v d="$1" '$1 == d {n++} END {print n + 0}'
-}
-
-# hil_wait_receivers IFACE N [TIMEOUT_S]: wait until IFACE has at least N receivers.
-hil_wait_receivers() {
-  _hil_i=0 _hil_max=$(( ${3:-10} * 100 ))
-  while [ "$(hil_receivers "$1")" -lt "$2" ]; do
-    _hil_i=$((_hil_i + 1))
-    if [ "$_hil_i" -gt "$_hil_max" ]; then
-      echo "[hil] timeout: $1 has $(hil_receivers "$1") receivers, expected $2" >&2
-      return 1
-    fi
-    sleep 0.01
-  done
-}
-
-# hil_candump_start FILE [candump options]: record all frames on $HIL_IFACE with candump -L;
-# returns once candump's socket is bound. Stop with hil_candump_stop.
-hil_candump_start() {
-  _hil_file=$1; shift
-  _hil_before=$(hil_receivers "$HIL_IFACE")
-  candump -L "$@" "$HIL_IFACE" >"$_hil_file" &
-  HIL_CANDUMP_PID=$!
-  hil_wait_receivers "$HIL_IFACE" $((_hil_before + 1)) 10 || { kill "$HIL_CANDUMP_PID"; return 1; }
-}
-
-# hil_candump_stop: stop candump (SIGINT: it flushes its output) and wait for it.
-hil_candump_stop() {
-  [ -n "${HIL_CANDUMP_PID:-}" ] || return 0
-  kill -INT "$HIL_CANDUMP_PID" 2>/dev/null || true
-  wait "$HIL_CANDUMP_PID" 2>/dev/null || true
-  HIL_CANDUMP_PID=
-}
-LIB_EOF
-}
 
 t=$(us_now)
 CANUTILS_BIN=$CANUTILS_DIR/usr/bin
@@ -440,7 +399,7 @@ LIBS=$(for tool in "${CANUTILS_TOOLS[@]}"; do
          LD_LIBRARY_PATH=$CANUTILS_DIR/usr/lib/x86_64-linux-gnu ldd "$CANUTILS_BIN/$tool"
        done | awk '/=> \// {print $3} /^\t\/[^ ]+ \(/ {print $1}' | sort -u)
 [ -n "$LIBS" ] || die 3 "ldd found no libraries for the can-utils tools"
-BASE_KEY=$( { md5sum "$SELF" | cut -d' ' -f1
+BASE_KEY=$( { md5sum "$SELF" "$GUEST_LIB" | cut -d' ' -f1
               echo "$(stem "$KERNEL_DEB") $(basename "$BUSYBOX_DIR") $(basename "$CANUTILS_DIR")"
               printf '%s\n' "${EXTRA_MODULES[@]}"
               for l in $LIBS; do md5sum "$(readlink -f "$l")"; done; } | md5sum | cut -c1-16)
@@ -460,7 +419,7 @@ if [ ! -s "$BASE_CPIO" ]; then
   done
   mknod "$root/dev/console" c 5 1 2>/dev/null || true  # else /init uses devtmpfs's console
   write_init "$root/init"
-  write_guest_lib "$root/hil/lib.sh"
+  cp "$GUEST_LIB" "$root/hil/lib.sh"
   (cd "$root" && find . | "$BUSYBOX" cpio -o -H newc 2>/dev/null) >"$BASE_CPIO.tmp" \
     || die 3 "building the base initramfs failed"
   mv "$BASE_CPIO.tmp" "$BASE_CPIO"
