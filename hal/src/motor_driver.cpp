@@ -357,10 +357,10 @@ ActuatorStatus MotorDriver::wait_confirm(Confirm what, std::int64_t deadline_ns,
     }
     if (bus_->wait_readable_until(deadline_ns) != WaitStatus::readable) break;
   }
-  awaiting_ = 0;
   for (std::size_t j = 0; j < config_.joint_count; ++j) {
     if (confirmed(what, j)) continue;
     const std::uint32_t id = config_.joints[j].motor_id;
+    awaiting_ = 0;  // only after confirmed() has read it: a late reply is not awaited any more
     if (what == Confirm::reply) {
       return ActuatorStatus::failure(ActuatorError::no_reply, static_cast<int>(j),
                                      "joint %zu (motor id %" PRIu32 "): no reply to %s before the deadline",
@@ -379,6 +379,7 @@ ActuatorStatus MotorDriver::wait_confirm(Confirm what, std::int64_t deadline_ns,
                                    what == Confirm::idle ? odrive::kAxisStateIdle : odrive::kAxisStateClosedLoop,
                                    feedback_[j].drive_error);
   }
+  awaiting_ = 0;
   return ActuatorStatus::success();
 }
 

@@ -1,0 +1,330 @@
+// MotorDriver with MIT-mode motors over the virtual bus: frames, mapping, staleness, anomalies.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "drive_plant.hpp"
+#include "sslbpinn/hal/motor_driver.hpp"
+
+namespace sslbpinn::hal {
+namespace {
+
+using sim::MitEmulatorConfig;
+using sim::VirtualCanLink;
+using testing::DrivePlant;
+
+constexpr std::int64_t kMs = 1'000'000;
+const MitLimits& L = kAk80_9Limits;
+const double qp = mit::quantum(L.p_min, L.p_max, 16);
+const double qv = mit::quantum(L.v_min, L.v_max, 12);
+const double qt = mit::quantum(L.t_min, L.t_max, 12);
+
+// joint 0 -> motor 1 (+1, gear 1, no offset); joint 1 -> motor 2 (-1, gear 2, offset 0.5 rad).
+MotorDriverConfig two_joint_config() {
+  MotorDriverConfig c;
+  c.protocol = MotorProtocol::mit;
+  c.joint_count = 2;
+  c.joints[0] = JointMapping{1, 1.0, 1.0, 0.0, std::numeric_limits<double>::infinity(), L};
+  c.joints[1] = JointMapping{2, -1.0, 2.0, 0.5, std::numeric_limits<double>::infinity(), L};
+  return c;
+}
+
+class MitDriverTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::array<canid_t, MotorDriver::kMaxReplyIds> ids{};
+    const std::size_t n = MotorDriver::expected_reply_ids(config_, ids);
+    ASSERT_EQ(n, 1U);
+    EXPECT_EQ(ids[0], 0U);
+    ASSERT_TRUE(link_.host().set_filter(std::span(ids.data(), n)));
+    plant_.add_mit(MitEmulatorConfig{1, 0, L, 25, false});
+    plant_.add_mit(MitEmulatorConfig{2, 0, L, 25, true});
+    Result<MotorDriver> d = MotorDriver::create(link_.host(), config_);
+    ASSERT_TRUE(d.ok()) << d.error().message;
+    driver_.emplace(std::move(d).value());
+  }
+
+  void enable() {
+    plant_.start();
+    const ActuatorStatus s = driver_->enable(monotonic_now_ns() + 200 * kMs);
+    plant_.stop();
+    ASSERT_TRUE(s.ok()) << s.what();
+    plant_.clear_log();
+  }
+
+  ActuatorStatus tick(std::int64_t wait_ns = 2 * kMs) {
+    (void)driver_->write();
+    plant_.pump(monotonic_now_ns());
+    return driver_->read_until(monotonic_now_ns() + wait_ns);
+  }
+
+  MotorDriverConfig config_ = two_joint_config();
+  VirtualCanLink link_{64};
+  DrivePlant plant_{link_.device()};
+  std::optional<MotorDriver> driver_;
+};
+
+TEST_F(MitDriverTest, EnableSendsEnterMotorModeToEachMotorAndConfirmsByReply) {
+  plant_.start();
+  const ActuatorStatus s = driver_->enable(monotonic_now_ns() + 200 * kMs);
+  plant_.stop();
+  ASSERT_TRUE(s.ok()) << s.what();
+  EXPECT_TRUE(driver_->enabled());
+  EXPECT_TRUE(plant_.mit(0).motor_mode());
+  EXPECT_TRUE(plant_.mit(1).motor_mode());
+  const std::vector<CanFrame> log = plant_.log();
+  ASSERT_EQ(log.size(), 2U);
+  EXPECT_EQ(log[0], mit::make_special(1, mit::Special::enter_motor_mode));
+  EXPECT_EQ(log[1], mit::make_special(2, mit::Special::enter_motor_mode));
+  EXPECT_EQ(log[1].raw.data[7], 0xFC);
+  EXPECT_EQ(driver_->counters().replies, 2U);
+}
+
+TEST_F(MitDriverTest, EnableFailsNamingTheMotorThatDidNotAnswer) {
+  plant_.mute(1, true);
+  plant_.start();
+  const std::int64_t t0 = monotonic_now_ns();
+  const ActuatorStatus s = driver_->enable(t0 + 20 * kMs);
+  const std::int64_t waited = monotonic_now_ns() - t0;
+  plant_.stop();
+  EXPECT_EQ(s.error, ActuatorError::no_reply);
+  EXPECT_EQ(s.joint, 1);
+  EXPECT_EQ(s.what(), "joint 1 (motor id 2): no reply to enter motor mode before the deadline");
+  EXPECT_FALSE(driver_->enabled());
+  EXPECT_GE(waited, 20 * kMs);
+  EXPECT_LT(waited, 200 * kMs);
+}
+
+TEST_F(MitDriverTest, DisableSendsExitMotorMode) {
+  enable();
+  plant_.start();
+  const ActuatorStatus s = driver_->disable(monotonic_now_ns() + 200 * kMs);
+  plant_.stop();
+  ASSERT_TRUE(s.ok()) << s.what();
+  EXPECT_FALSE(driver_->enabled());
+  EXPECT_FALSE(plant_.mit(0).motor_mode());
+  const std::vector<CanFrame> log = plant_.log();
+  ASSERT_EQ(log.size(), 2U);
+  EXPECT_EQ(log[0], mit::make_special(1, mit::Special::exit_motor_mode));
+  EXPECT_EQ(log[1], mit::make_special(2, mit::Special::exit_motor_mode));
+}
+
+TEST_F(MitDriverTest, TickMapsSignGearAndOffsetBothWays) {
+  enable();
+  plant_.state(0) = {1.0, 2.0, 3.0};
+  plant_.state(1) = {1.5, -4.0, 1.0};
+  const double tau[2] = {2.0, 3.0};
+  ASSERT_TRUE(driver_->command_torque(tau).ok());
+  const ActuatorStatus s = tick();
+  ASSERT_TRUE(s.ok()) << s.what();
+
+  // Commands (motor side): joint 0: +1 * 2.0 / 1 = 2.0; joint 1: -1 * 3.0 / 2 = -1.5. Pure torque.
+  const std::vector<CanFrame> log = plant_.log();
+  ASSERT_EQ(log.size(), 2U);
+  EXPECT_EQ(log[0].raw.can_id, 1U);
+  EXPECT_EQ(log[1].raw.can_id, 2U);
+  EXPECT_NEAR(plant_.mit(0).command().t, 2.0, qt);
+  EXPECT_NEAR(plant_.mit(1).command().t, -1.5, qt);
+  EXPECT_EQ(plant_.mit(0).command().kp, 0.0);
+  EXPECT_EQ(plant_.mit(0).command().kd, 0.0);
+  EXPECT_EQ(plant_.mit(1).command().kp, 0.0);
+  EXPECT_EQ(plant_.mit(1).command().kd, 0.0);
+
+  // Feedback: joint 0 = motor 1 as is; joint 1: p = -(1.5 - 0.5) / 2 = -0.5, v = -(-4) / 2 = 2,
+  // t = -(1.0) * 2 = -2. Tolerances: one quantum, scaled by the gear.
+  const JointFeedback& f0 = driver_->feedback(0);
+  const JointFeedback& f1 = driver_->feedback(1);
+  EXPECT_NEAR(f0.position, 1.0, qp);
+  EXPECT_NEAR(f0.velocity, 2.0, qv);
+  EXPECT_NEAR(f0.torque, 3.0, qt);
+  EXPECT_NEAR(f1.position, -0.5, qp / 2);
+  EXPECT_NEAR(f1.velocity, 2.0, qv / 2);
+  EXPECT_NEAR(f1.torque, -2.0, 2 * qt);
+  EXPECT_TRUE(f0.fresh);
+  EXPECT_TRUE(f1.fresh);
+  EXPECT_GT(f0.rx_time_ns, 0);
+  EXPECT_LE(f0.rx_time_ns, monotonic_now_ns());
+  EXPECT_EQ(driver_->stale_mask(), 0U);
+  EXPECT_EQ(driver_->counters().missing_replies, 0U);
+}
+
+TEST_F(MitDriverTest, MissingReplyMarksJointStaleAndKeepsLastValue) {
+  enable();
+  plant_.state(1) = {2.5, 0.0, 0.0};
+  ASSERT_TRUE(tick().ok());
+  const JointFeedback before = driver_->feedback(1);
+  EXPECT_NEAR(before.position, -1.0, qp);  // -(2.5 - 0.5) / 2
+
+  plant_.mute(1, true);
+  plant_.state(0) = {0.25, 0.0, 0.0};
+  plant_.state(1) = {-3.0, 0.0, 0.0};
+  const std::int64_t t0 = monotonic_now_ns();
+  const ActuatorStatus s = tick(3 * kMs);
+  const std::int64_t waited = monotonic_now_ns() - t0;
+  EXPECT_EQ(s.error, ActuatorError::no_reply);
+  EXPECT_EQ(s.joint, 1);
+  EXPECT_NE(s.what().find("joint 1 (id 2): no reply before the deadline (1 of 2 missing)"), std::string_view::npos)
+      << s.what();
+  EXPECT_GE(waited, 3 * kMs);  // waited to the deadline for the silent motor, and no longer
+  EXPECT_LT(waited, 100 * kMs);
+  EXPECT_EQ(driver_->stale_mask(), 0b10U);
+  EXPECT_FALSE(driver_->feedback(1).fresh);
+  EXPECT_EQ(driver_->feedback(1).position, before.position);
+  EXPECT_EQ(driver_->feedback(1).rx_time_ns, before.rx_time_ns);
+  EXPECT_TRUE(driver_->feedback(0).fresh);
+  EXPECT_NEAR(driver_->feedback(0).position, 0.25, qp);
+  EXPECT_EQ(driver_->counters().missing_replies, 1U);
+
+  plant_.mute(1, false);
+  ASSERT_TRUE(tick().ok());
+  EXPECT_TRUE(driver_->feedback(1).fresh);
+  EXPECT_NEAR(driver_->feedback(1).position, 1.75, qp);  // -(-3 - 0.5) / 2
+}
+
+TEST_F(MitDriverTest, WrongIdUnknownMotorMalformedAndDuplicateRepliesAreCounted) {
+  enable();
+  sim::VirtualCanBus& dev = link_.device();
+  // Not in the host filter: dropped by the bus and counted there, never seen by the driver.
+  ASSERT_EQ(dev.send(CanFrame::classic(0x123, {1, 2, 3})), SendStatus::ok);
+  (void)driver_->read_until(monotonic_now_ns());
+  EXPECT_EQ(link_.host().counters().unexpected, 1U);
+  EXPECT_EQ(driver_->counters().wrong_id, 0U);
+
+  // Without a filter the driver sees it and counts it.
+  link_.host().clear_filter();
+  ASSERT_EQ(dev.send(CanFrame::classic(0x123, {1, 2, 3})), SendStatus::ok);
+  ASSERT_EQ(dev.send(CanFrame::classic(0, {0x09, 0x80, 0x00, 0x80, 0x08, 0x00})), SendStatus::ok);  // motor 9
+  ASSERT_EQ(dev.send(CanFrame::classic(0, {0x01, 0x80, 0x00, 0x80, 0x08})), SendStatus::ok);        // DLC 5
+  CanFrame remote = CanFrame::classic(0, {});
+  remote.raw.can_id |= CAN_RTR_FLAG;
+  ASSERT_EQ(dev.send(remote), SendStatus::ok);
+  (void)driver_->read_until(monotonic_now_ns());
+  EXPECT_EQ(driver_->counters().wrong_id, 1U);
+  EXPECT_EQ(driver_->counters().unknown_motor, 1U);
+  EXPECT_EQ(driver_->counters().malformed, 2U);
+  EXPECT_EQ(driver_->counters().replies, 2U);  // only the two enable replies so far
+
+  // A second reply for motor 1 in the same read is a duplicate; the newest value is kept.
+  (void)driver_->write();
+  plant_.pump(monotonic_now_ns());
+  ASSERT_EQ(dev.send(mit::encode_reply(0, MitReply{1, 1.25, 0.0, 0.0, false, 0, 0}, L, false)), SendStatus::ok);
+  ASSERT_TRUE(driver_->read_until(monotonic_now_ns() + 2 * kMs).ok());
+  EXPECT_EQ(driver_->counters().duplicate_replies, 1U);
+  EXPECT_NEAR(driver_->feedback(0).position, 1.25, qp);
+}
+
+TEST_F(MitDriverTest, DriveErrorCodeInDlc8ReplyIsCountedAndReported) {
+  enable();
+  plant_.mit(1).set_error_code(0x05);
+  ASSERT_TRUE(tick().ok());
+  EXPECT_EQ(driver_->feedback(1).drive_error, 0x05U);
+  EXPECT_EQ(driver_->feedback(0).drive_error, 0U);  // DLC 6 motor has no error byte
+  EXPECT_EQ(driver_->counters().drive_faults, 1U);
+}
+
+TEST_F(MitDriverTest, CommandsAreClampedAndNonFiniteTorqueBecomesZero) {
+  enable();
+  const double tau[2] = {100.0, std::numeric_limits<double>::quiet_NaN()};
+  const ActuatorStatus s = driver_->command_torque(tau);
+  EXPECT_EQ(s.error, ActuatorError::bad_command);
+  EXPECT_EQ(s.joint, 1);
+  EXPECT_EQ(s.what(), "joint 1 torque = nan is not finite; sending 0");
+  EXPECT_EQ(driver_->counters().command_clamped, 1U);
+  EXPECT_EQ(driver_->counters().command_not_finite, 1U);
+  ASSERT_TRUE(tick().ok());
+  // 100 N m clamps to t_max = 18 -> integer 4095 held at 4094 -> 4094 * 36 / 4095 - 18.
+  EXPECT_NEAR(plant_.mit(0).command().t, 4094.0 * 36.0 / 4095.0 - 18.0, 1e-12);
+  EXPECT_NEAR(plant_.mit(1).command().t, 0.0, qt);
+
+  const double three[3] = {0.0, 0.0, 0.0};
+  const ActuatorStatus wrong = driver_->command_torque(three);
+  EXPECT_EQ(wrong.error, ActuatorError::bad_command);
+  EXPECT_EQ(wrong.what(), "command has 3 torques, the driver has 2 joints");
+}
+
+TEST_F(MitDriverTest, HostTorqueLimitIsAppliedOnTheMotorSide) {
+  config_.joints[1].torque_limit = 1.0;  // motor side: joint torque 3 -> motor -1.5 -> clamp -1.0
+  Result<MotorDriver> d = MotorDriver::create(link_.host(), config_);
+  ASSERT_TRUE(d.ok());
+  driver_.emplace(std::move(d).value());
+  enable();
+  const double tau[2] = {0.5, 3.0};
+  ASSERT_TRUE(driver_->command_torque(tau).ok());
+  ASSERT_TRUE(tick().ok());
+  EXPECT_NEAR(plant_.mit(1).command().t, -1.0, qt);
+  EXPECT_EQ(driver_->counters().command_clamped, 1U);
+}
+
+TEST_F(MitDriverTest, WhileDisabledWriteSendsZeroTorque) {
+  const double tau[2] = {5.0, 5.0};
+  ASSERT_TRUE(driver_->command_torque(tau).ok());
+  ASSERT_TRUE(tick().ok());
+  const Decoded<MitCommand> c = mit::decode_command(plant_.log().at(0), 1, L);
+  ASSERT_TRUE(c.ok());
+  EXPECT_NEAR(c.value.t, 0.0, qt);
+  EXPECT_TRUE(driver_->feedback(0).fresh);  // feedback flows while disabled
+}
+
+TEST_F(MitDriverTest, FullTxQueueIsCountedAndReportedStuckAfterThreeWritesInARow) {
+  enable();
+  link_.host().fail_next_sends(6, SendStatus::queue_full);
+  ActuatorStatus s = driver_->write();
+  EXPECT_EQ(s.error, ActuatorError::tx_queue_full);
+  EXPECT_EQ(s.joint, 0);
+  EXPECT_EQ(s.what(), "joint 0 (id 1): TX queue full, frame 0x001 dropped");
+  EXPECT_EQ(driver_->write().error, ActuatorError::tx_queue_full);
+  s = driver_->write();
+  EXPECT_EQ(s.error, ActuatorError::tx_queue_stuck);
+  EXPECT_EQ(s.what(), "TX queue full on 3 writes in a row (limit 3): the drives are not acknowledging");
+  EXPECT_EQ(driver_->counters().tx_queue_full, 6U);
+  EXPECT_EQ(link_.host().counters().tx_dropped, 6U);
+  EXPECT_TRUE(driver_->write().ok());  // the queue drains: no retry of old frames, fresh ones go out
+  EXPECT_EQ(link_.device().pending(), 2U);
+}
+
+TEST_F(MitDriverTest, BusOffStopsSendingUntilRestart) {
+  enable();
+  link_.host().inject_error_frame(make_bus_off_error_frame());
+  EXPECT_EQ(driver_->read_until(monotonic_now_ns()).error, ActuatorError::bus_off);
+  EXPECT_EQ(link_.host().state(), BusState::bus_off);
+  const ActuatorStatus s = driver_->write();
+  EXPECT_EQ(s.error, ActuatorError::bus_off);
+  EXPECT_EQ(link_.device().pending(), 0U);  // nothing queued to be replayed later
+  link_.host().inject_error_frame(make_restarted_error_frame());
+  (void)driver_->read_until(monotonic_now_ns());
+  EXPECT_EQ(link_.host().state(), BusState::error_active);
+  EXPECT_TRUE(tick().ok());
+}
+
+TEST(MitDriverConfig, ValidationNamesFieldValueAndRange) {
+  sim::VirtualCanLink link;
+  MotorDriverConfig c = two_joint_config();
+  c.joints[1].gear_ratio = -2.0;
+  EXPECT_EQ(MotorDriver::validate(c), "joints[1].gear_ratio = -2: must be finite and > 0");
+  c = two_joint_config();
+  c.joints[0].direction = 0.5;
+  EXPECT_EQ(MotorDriver::validate(c), "joints[0].direction = 0.5: must be +1 or -1");
+  c = two_joint_config();
+  c.joints[1].motor_id = 1;
+  EXPECT_EQ(MotorDriver::validate(c), "joints[1].motor_id = 1: already used by joints[0]");
+  c = two_joint_config();
+  c.joints[0].motor_id = 300;
+  EXPECT_EQ(MotorDriver::validate(c),
+            "joints[0].motor_id = 300: must be 1..255 (the reply names it in one byte) and differ from mit_host_id");
+  c = two_joint_config();
+  c.joint_count = 9;
+  EXPECT_EQ(MotorDriver::validate(c), "joint_count = 9: must be 1..8");
+  c = two_joint_config();
+  c.joints[1].mit_limits.v_max = -60.0;
+  EXPECT_EQ(MotorDriver::validate(c),
+            "joints[1].mit_limits: v_min = -50, v_max = -60: both must be finite with v_min < v_max");
+  c = two_joint_config();
+  c.joints[0].torque_limit = std::numeric_limits<double>::quiet_NaN();
+  const Result<MotorDriver> r = MotorDriver::create(link.host(), c);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().message, "joints[0].torque_limit = nan: must be > 0 (inf = none)");
+}
+
+}  // namespace
+}  // namespace sslbpinn::hal

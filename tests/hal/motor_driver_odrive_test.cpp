@@ -1,0 +1,235 @@
+// MotorDriver with ODrive axes over the virtual bus: enable/disable sequences, mapping, staleness, faults.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "drive_plant.hpp"
+#include "sslbpinn/hal/motor_driver.hpp"
+#include "sslbpinn/hal/odrive_codec.hpp"
+
+namespace sslbpinn::hal {
+namespace {
+
+using sim::OdriveEmulatorConfig;
+using testing::DrivePlant;
+
+constexpr std::int64_t kMs = 1'000'000;
+constexpr double kPi = std::numbers::pi;
+
+// joint 0 -> node 0 (+1, gear 1); joint 1 -> node 5 (-1, gear 3, offset 0.2 rad).
+MotorDriverConfig odrive_config() {
+  MotorDriverConfig c;
+  c.protocol = MotorProtocol::odrive;
+  c.joint_count = 2;
+  c.joints[0].motor_id = 0;
+  c.joints[1] = JointMapping{5, -1.0, 3.0, 0.2, 8.0, kAk80_9Limits};
+  return c;
+}
+
+class OdriveDriverTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::array<canid_t, MotorDriver::kMaxReplyIds> ids{};
+    const std::size_t n = MotorDriver::expected_reply_ids(config_, ids);
+    // node 0: 0x001, 0x009; node 5: 5 << 5 = 0xA0 -> 0x0A1, 0x0A9
+    ASSERT_EQ(n, 4U);
+    EXPECT_EQ(ids[0], 0x001U);
+    EXPECT_EQ(ids[1], 0x009U);
+    EXPECT_EQ(ids[2], 0x0A1U);
+    EXPECT_EQ(ids[3], 0x0A9U);
+    ASSERT_TRUE(link_.host().set_filter(std::span(ids.data(), n)));
+    plant_.add_odrive(OdriveEmulatorConfig{0, 5 * kMs, 1 * kMs, 0, 20.0});
+    plant_.add_odrive(OdriveEmulatorConfig{5, 5 * kMs, 1 * kMs, 0, 20.0});
+    Result<MotorDriver> d = MotorDriver::create(link_.host(), config_);
+    ASSERT_TRUE(d.ok()) << d.error().message;
+    driver_.emplace(std::move(d).value());
+  }
+
+  void enable() {
+    plant_.start();
+    const ActuatorStatus s = driver_->enable(monotonic_now_ns() + 500 * kMs);
+    plant_.stop();
+    ASSERT_TRUE(s.ok()) << s.what();
+    plant_.clear_log();
+    sim_time_ = monotonic_now_ns();
+  }
+
+  // One tick with the axes on a simulated 1 ms clock, so exactly one estimate per axis is due.
+  ActuatorStatus tick(std::int64_t wait_ns = 2 * kMs) {
+    (void)driver_->write();
+    sim_time_ += kMs;
+    plant_.pump(sim_time_);
+    return driver_->read_until(monotonic_now_ns() + wait_ns);
+  }
+
+  MotorDriverConfig config_ = odrive_config();
+  sim::VirtualCanLink link_{64};
+  DrivePlant plant_{link_.device()};
+  std::optional<MotorDriver> driver_;
+  std::int64_t sim_time_{0};
+};
+
+TEST_F(OdriveDriverTest, EnableSendsClearErrorsThenClosedLoopThenTorqueMode) {
+  plant_.odrive(1).raise_error(0x20);  // a stale fault that Clear_Errors must clear first
+  plant_.start();
+  const ActuatorStatus s = driver_->enable(monotonic_now_ns() + 500 * kMs);
+  plant_.stop();
+  ASSERT_TRUE(s.ok()) << s.what();
+  EXPECT_TRUE(driver_->enabled());
+  EXPECT_EQ(driver_->odrive_axis_state(0), 8);
+  EXPECT_EQ(driver_->odrive_axis_state(1), 8);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(plant_.odrive(i).axis_state(), 8);
+    EXPECT_EQ(plant_.odrive(i).axis_error(), 0U);
+    EXPECT_EQ(plant_.odrive(i).control_mode(), 1U);
+    EXPECT_EQ(plant_.odrive(i).input_mode(), 1U);
+  }
+  const std::vector<CanFrame> log = plant_.log();
+  ASSERT_EQ(log.size(), 6U);
+  EXPECT_EQ(log[0], odrive::encode_clear_errors(0));
+  EXPECT_EQ(log[1], odrive::encode_clear_errors(5));
+  EXPECT_EQ(log[2], odrive::encode_set_axis_state(0, 8));
+  EXPECT_EQ(log[3], odrive::encode_set_axis_state(5, 8));
+  EXPECT_EQ(log[4], odrive::encode_set_controller_mode(0, 1, 1));
+  EXPECT_EQ(log[5], odrive::encode_set_controller_mode(5, 1, 1));
+  EXPECT_EQ(log[3].raw.can_id, 0x0A7U);  // 5 << 5 | 0x07
+}
+
+TEST_F(OdriveDriverTest, EnableReportsAnAxisWithoutHeartbeat) {
+  plant_.mute(1, true);
+  plant_.start();
+  const ActuatorStatus s = driver_->enable(monotonic_now_ns() + 30 * kMs);
+  plant_.stop();
+  EXPECT_EQ(s.error, ActuatorError::no_reply);
+  EXPECT_EQ(s.joint, 1);
+  EXPECT_NE(s.what().find("joint 1 (node 5): no heartbeat after Set_Axis_State(closed loop)"), std::string_view::npos)
+      << s.what();
+  EXPECT_FALSE(driver_->enabled());
+}
+
+TEST_F(OdriveDriverTest, EnableReportsAnAxisThatStaysIdleWithItsError) {
+  // A persistent fault: Clear_Errors does not clear it, so the closed-loop request is refused and
+  // heartbeats keep reporting idle with the error bits.
+  plant_.set_sticky_error(1, odrive::kErrorEstopRequested);
+  plant_.start();
+  const ActuatorStatus s = driver_->enable(monotonic_now_ns() + 30 * kMs);
+  plant_.stop();
+  EXPECT_EQ(s.error, ActuatorError::drive_fault);
+  EXPECT_EQ(s.joint, 1);
+  EXPECT_EQ(s.what(), "joint 1 (node 5): after Set_Axis_State(closed loop) the axis reports state 1 (want 8) "
+                      "and axis_error 0x02000000");
+}
+
+TEST_F(OdriveDriverTest, DisableSendsIdleAndConfirmsByHeartbeat) {
+  enable();
+  plant_.start();
+  const ActuatorStatus s = driver_->disable(monotonic_now_ns() + 500 * kMs);
+  plant_.stop();
+  ASSERT_TRUE(s.ok()) << s.what();
+  const std::vector<CanFrame> log = plant_.log();
+  ASSERT_EQ(log.size(), 2U);
+  EXPECT_EQ(log[0], odrive::encode_set_axis_state(0, 1));
+  EXPECT_EQ(log[1], odrive::encode_set_axis_state(5, 1));
+  EXPECT_EQ(plant_.odrive(0).axis_state(), 1);
+  EXPECT_EQ(driver_->odrive_axis_state(1), 1);
+}
+
+TEST_F(OdriveDriverTest, TickSendsSetInputTorqueAndMapsEncoderEstimates) {
+  enable();
+  plant_.state(0) = {kPi / 2, 1.0, 0.0};  // 0.25 rev, exact in float
+  plant_.state(1) = {1.0, -3.0, 0.0};
+  const double tau[2] = {1.5, 6.0};
+  ASSERT_TRUE(driver_->command_torque(tau).ok());
+  const ActuatorStatus s = tick();
+  ASSERT_TRUE(s.ok()) << s.what();
+
+  // Motor torques: 1.5; -1 * 6 / 3 = -2 (exact in float).
+  const std::vector<CanFrame> log = plant_.log();
+  ASSERT_EQ(log.size(), 2U);
+  EXPECT_EQ(log[0], odrive::encode_set_input_torque(0, 1.5F));
+  EXPECT_EQ(log[1].raw.can_id, 0x0AEU);  // 5 << 5 | 0x0E
+  EXPECT_EQ(plant_.odrive(1).input_torque(), -2.0F);
+  EXPECT_DOUBLE_EQ(plant_.odrive(1).torque(), -2.0);
+
+  // Joint 1: p = -(1.0 - 0.2) / 3, v = -(-3) / 3 = 1, torque = commanded -1 * -2 * 3 = 6.
+  // Float32 on the wire: about 1e-7 relative.
+  EXPECT_DOUBLE_EQ(driver_->feedback(0).position, kPi / 2);
+  EXPECT_NEAR(driver_->feedback(0).velocity, 1.0, 1e-6);
+  EXPECT_NEAR(driver_->feedback(1).position, -0.8 / 3.0, 1e-6);
+  EXPECT_NEAR(driver_->feedback(1).velocity, 1.0, 1e-6);
+  EXPECT_DOUBLE_EQ(driver_->feedback(1).torque, 6.0);
+  EXPECT_TRUE(driver_->feedback(1).fresh);
+}
+
+TEST_F(OdriveDriverTest, TorqueBeyondHostLimitIsClamped) {
+  enable();
+  const double tau[2] = {0.0, 60.0};  // motor side -20, host limit 8
+  ASSERT_TRUE(driver_->command_torque(tau).ok());
+  ASSERT_TRUE(tick().ok());
+  EXPECT_EQ(plant_.odrive(1).input_torque(), -8.0F);
+  EXPECT_EQ(driver_->counters().command_clamped, 1U);
+}
+
+TEST_F(OdriveDriverTest, MissingEstimateIsStaleAndNonFiniteEstimateIsOutOfRange) {
+  enable();
+  plant_.state(1) = {0.5, 0.0, 0.0};
+  ASSERT_TRUE(tick().ok());
+  const double before = driver_->feedback(1).position;
+
+  plant_.mute(1, true);
+  const ActuatorStatus s = tick();
+  EXPECT_EQ(s.error, ActuatorError::no_reply);
+  EXPECT_EQ(s.joint, 1);
+  EXPECT_EQ(driver_->stale_mask(), 0b10U);
+  EXPECT_EQ(driver_->feedback(1).position, before);
+  EXPECT_EQ(driver_->counters().missing_replies, 1U);
+  plant_.mute(1, false);
+
+  (void)driver_->write();
+  ASSERT_EQ(link_.device().send(odrive::encode_encoder_estimates(5, std::numeric_limits<float>::quiet_NaN(), 0.0F)),
+            SendStatus::ok);
+  sim_time_ += kMs;
+  plant_.pump(sim_time_);
+  EXPECT_TRUE(driver_->read_until(monotonic_now_ns() + 2 * kMs).ok());  // the real estimate still came
+  EXPECT_EQ(driver_->counters().out_of_range, 1U);
+  EXPECT_EQ(driver_->feedback(1).position, before);  // the NaN never reached the feedback
+}
+
+TEST_F(OdriveDriverTest, HeartbeatWithErrorWhileEnabledIsADriveFault) {
+  enable();
+  ASSERT_TRUE(tick().ok());
+  plant_.odrive(0).raise_error(odrive::kErrorWatchdogTimerExpired);
+  sim_time_ += 10 * kMs;  // past the 5 ms heartbeat period
+  (void)driver_->write();
+  plant_.pump(sim_time_);
+  (void)driver_->read_until(monotonic_now_ns() + 2 * kMs);
+  EXPECT_EQ(driver_->feedback(0).drive_error, odrive::kErrorWatchdogTimerExpired);
+  EXPECT_EQ(driver_->odrive_axis_state(0), 1);
+  EXPECT_GE(driver_->counters().drive_faults, 1U);
+}
+
+TEST_F(OdriveDriverTest, FramesFromUnknownNodesOrCommandsAreWrongId) {
+  link_.host().clear_filter();
+  ASSERT_EQ(link_.device().send(odrive::encode_encoder_estimates(7, 0.0F, 0.0F)), SendStatus::ok);  // node 7
+  ASSERT_EQ(link_.device().send(odrive::encode_set_input_torque(0, 1.0F)), SendStatus::ok);       // a command
+  CanFrame short_hb = odrive::encode_heartbeat(0, {});
+  short_hb.raw.len = 4;
+  ASSERT_EQ(link_.device().send(short_hb), SendStatus::ok);
+  (void)driver_->read_until(monotonic_now_ns());
+  EXPECT_EQ(driver_->counters().wrong_id, 2U);
+  EXPECT_EQ(driver_->counters().malformed, 1U);
+}
+
+TEST(OdriveDriverConfig, NodeIdOutOfRangeIsNamed) {
+  sim::VirtualCanLink link;
+  MotorDriverConfig c = odrive_config();
+  c.joints[1].motor_id = 64;
+  const Result<MotorDriver> r = MotorDriver::create(link.host(), c);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().message, "joints[1].motor_id = 64: ODrive node id must be 0..63");
+}
+
+}  // namespace
+}  // namespace sslbpinn::hal
