@@ -13,8 +13,9 @@
 #
 #   --mode   auto (default, or $SSLBPINN_HIL_MODE): native if a vcan interface is usable,
 #            else the VM. native / vm force one (native fails if vcan is unusable).
-#   CHECKER  host command run after the guest script passed, in OUT, with HIL_OUT and HIL_MODE
-#            set (e.g. a program asserting frame counts in OUT/candump.log).
+#   CHECKER  host command run after the guest script passed, with OUT as working directory
+#            (relative ARGS are relative to OUT) and HIL_OUT, HIL_MODE set; e.g. a program
+#            asserting frame counts in candump.log. Its exit status decides the verdict.
 #
 # Native vcan: as root, a private interface vcanhil<pid> is created for the run and deleted
 # afterwards (parallel runs do not share a bus); without root, an existing vcan interface that
@@ -60,13 +61,17 @@ case $MODE in auto|native|vm) ;; *) die 2 "--mode must be auto, native or vm" ;;
 [[ $TIMEOUT =~ ^[0-9]+$ ]] && [ "$TIMEOUT" -gt 0 ] || die 2 "--timeout must be a positive integer"
 if [ ${#CHECKER[@]} -gt 0 ]; then
   command -v "${CHECKER[0]}" >/dev/null || die 2 "checker '${CHECKER[0]}' not found"
+  # It runs in OUT: make a relative program path absolute (its arguments are relative to OUT).
+  [[ ${CHECKER[0]} != */* ]] || CHECKER[0]=$(readlink -f "${CHECKER[0]}")
 fi
 
 # ------------------------------------------------------------------------------- native vcan?
 NATIVE_IFACE="" CREATED_IFACE=""
 is_usable_vcan() {  # is_usable_vcan IFACE: exists, is a vcan (not a real bus) and is up
+  local details
   [ -e "/sys/class/net/$1" ] || return 1
-  ip -d link show dev "$1" 2>/dev/null | grep -qw vcan || return 1
+  details=$(ip -d link show dev "$1" 2>/dev/null) || return 1
+  grep -qw vcan <<<"$details" || return 1
   (( $(cat "/sys/class/net/$1/flags") & 0x1 ))
 }
 cleanup_iface() {

@@ -116,7 +116,8 @@ if [ "$PREPARE_ONLY" = 0 ]; then
   for f in "${BINS[@]}"; do
     [ -f "$f" ] && [ -x "$f" ] || die 2 "--bin '$f' is not an executable file"
     # A dynamically linked binary would not find its libraries in the guest.
-    if LC_ALL=C readelf -l "$f" 2>/dev/null | grep -q 'Requesting program interpreter'; then
+    # (No `| grep -q` under pipefail: an early grep exit can fail the pipeline with 141.)
+    if [[ $(LC_ALL=C readelf -l "$f" 2>/dev/null || true) == *"Requesting program interpreter"* ]]; then
       die 2 "--bin '$f' is dynamically linked; the guest needs static executables (-static)"
     fi
   done
@@ -474,8 +475,9 @@ phase_add build $(( $(us_now) - t ))
 QEMU=$QEMU_DIR/usr/bin/qemu-system-x86_64
 [ -x "$QEMU" ] || die 3 "qemu-system-x86_64 missing in $QEMU_DIR"
 export LD_LIBRARY_PATH=$QEMU_DIR/usr/lib/x86_64-linux-gnu:$QEMU_DIR/lib/x86_64-linux-gnu${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}
-if ldd "$QEMU" | grep -q 'not found'; then
-  ldd "$QEMU" | grep 'not found' >&2
+QEMU_LDD=$(ldd "$QEMU" 2>&1 || true)
+if [[ $QEMU_LDD == *"not found"* ]]; then
+  grep 'not found' <<<"$QEMU_LDD" >&2
   die 3 "qemu misses shared libraries (clear $CACHE/manifest.txt to re-resolve the package set)"
 fi
 ACCEL=(-accel tcg)
@@ -524,8 +526,13 @@ trap - EXIT
 vm_fail() {
   echo "$PROG: error: $*" >&2
   if [ -s "$WORK/qemu.out" ]; then echo "--- qemu output:" >&2; tail -n 20 "$WORK/qemu.out" >&2; fi
-  echo "--- last 40 lines of the guest console ($CONSOLE):" >&2
-  tail -n 40 "$CONSOLE" | tr -d '\r' >&2
+  if [ -s "$CONSOLE" ]; then
+    echo "--- last 40 lines of the guest console ($CONSOLE):" >&2
+    tail -n 40 "$CONSOLE" | tr -d '\r' >&2
+  else
+    echo "--- the guest console is empty: the kernel did not start (too little --memory?) or" \
+         "failed before its console came up" >&2
+  fi
   echo "---" >&2
   exit 4
 }
