@@ -155,6 +155,7 @@ apt_update_once() {
   info "running apt-get update"
   apt-get "${APT_OPTS[@]}" update >"$CACHE/logs/apt-update.log" 2>&1 \
     || { cat "$CACHE/logs/apt-update.log" >&2; die 3 "apt-get update failed"; }
+  apt_state
 }
 
 # Resolve the package set: the default kernel of the running Debian release (the package that
@@ -190,26 +191,17 @@ MANIFEST=$CACHE/manifest.txt
 # Resolving costs a few seconds of apt: reuse the last result while the package lists and the
 # host's installed set (which decides the qemu libraries to fetch) are unchanged.
 eval "$(apt-config shell APT_LISTS Dir::State::lists/d APT_STATUS Dir::State::status/f)"
-APT_STATE=$( { stat -c '%n %s %Y' "${APT_LISTS:-/var/lib/apt/lists}"/*Packages* \
-                 "${APT_STATUS:-/var/lib/dpkg/status}" 2>/dev/null || true; } | md5sum | cut -c1-16)
+apt_state() {
+  APT_STATE=$( { stat -c '%n %s %Y' "${APT_LISTS:-/var/lib/apt/lists}"/*Packages* \
+                   "${APT_STATUS:-/var/lib/dpkg/status}" 2>/dev/null || true; } | md5sum | cut -c1-16)
+}
+apt_state
 use_manifest() {
   mapfile -t DEBS < <(awk '!/^#/ {print $1}' "$MANIFEST")
   mapfile -t PKGSPECS < <(awk '!/^#/ {print $2}' "$MANIFEST")
   KERNEL_DEB=$(awk '$3 == "kernel" {print $1}' "$MANIFEST")
   [ ${#DEBS[@]} -gt 0 ] && [ -n "$KERNEL_DEB" ]
 }
-if [ -s "$MANIFEST" ] && [ "$(sed -n 1p "$MANIFEST")" = "# apt-state $APT_STATE" ] && use_manifest; then
-  :
-elif ! resolve_packages; then
-  if apt_update_once && resolve_packages; then
-    :
-  elif [ -s "$MANIFEST" ]; then
-    info "package lists cannot resolve the package set; using the cached set from $MANIFEST"
-    use_manifest || die 3 "corrupt $MANIFEST"
-  else
-    die 3 "cannot resolve linux-image-amd64 / qemu-system-x86 with apt (no package lists? run apt-get update as root)"
-  fi
-fi
 missing_debs() {
   MISSING=()
   local i
@@ -217,6 +209,20 @@ missing_debs() {
     [ -s "$CACHE/debs/${DEBS[$i]}" ] || MISSING+=("${PKGSPECS[$i]}")
   done
 }
+all_cached() { missing_debs; [ ${#MISSING[@]} -eq 0 ]; }
+# Order: unchanged apt state -> cached result; else ask apt; else (offline, no lists) a
+# complete cached set; only then apt-get update.
+if [ -s "$MANIFEST" ] && [ "$(sed -n 1p "$MANIFEST")" = "# apt-state $APT_STATE" ] && use_manifest; then
+  :
+elif resolve_packages; then
+  :
+elif [ -s "$MANIFEST" ] && use_manifest && all_cached; then
+  info "apt cannot resolve the package set; using the complete cached set from $MANIFEST"
+elif apt_update_once && resolve_packages; then
+  :
+else
+  die 3 "cannot resolve linux-image-amd64 / qemu-system-x86 with apt (no package lists? run apt-get update as root)"
+fi
 download_missing() {
   local dl=$CACHE/debs/.partial
   rm -rf "$dl" && mkdir -p "$dl"
@@ -234,7 +240,6 @@ if [ ${#MISSING[@]} -gt 0 ]; then
     # Stale package lists (a version vanished from the archive): refresh once and retry.
     apt_update_once || { cat "$CACHE/logs/download.log" >&2; die 3 "apt-get download failed"; }
     resolve_packages || die 3 "cannot resolve the package set after apt-get update"
-    APT_STATE=refreshed
     missing_debs
     download_missing || { cat "$CACHE/logs/download.log" >&2; die 3 "apt-get download failed"; }
   fi
@@ -581,6 +586,10 @@ info "timings: $(tr '\n' ' ' <"$OUT/vm-timings.txt")"
 if [ "$GUEST_RC" != 0 ]; then
   echo "$PROG: guest script failed with exit status $GUEST_RC; its output:" >&2
   tail -n 40 "$OUT/guest.log" >&2
+  if grep -q 'Illegal instruction' "$OUT/guest.log" "$CONSOLE"; then
+    echo "$PROG: hint: a binary uses instructions qemu's CPU model lacks (-march=native" \
+         "with AVX-512?): build it for x86-64-v3 or lower" >&2
+  fi
   exit 1
 fi
 info "guest script passed; results in $OUT"
