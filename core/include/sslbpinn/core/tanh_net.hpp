@@ -233,13 +233,18 @@ class TanhNet {
   }
 
  private:
+  // tanh runs on the whole kPhi-long column (a full SIMD packet for 7 + 1), then the bias
+  // entry is overwritten: cheaper than a 7-lane remainder loop.
   template <typename Z>
   static void activate(const Z& z, Cache& c, int j) noexcept {
-    Units h;
-    apply_tanh<Tanh>(z.template head<kUnits>(), h);
-    c.phi.col(j).template head<kUnits>() = h;
-    c.phi(kUnits, j) = 1.0;
-    c.dtanh.col(j) = (1.0 - h.array().square()).matrix();
+    Phi zp;
+    zp.template head<kUnits>() = z.template head<kUnits>();
+    zp(kUnits) = 0.0;
+    Phi h;
+    apply_tanh<Tanh>(zp, h);
+    h(kUnits) = 1.0;
+    c.phi.col(j) = h;
+    c.dtanh.col(j) = (1.0 - h.template head<kUnits>().array().square()).matrix();
   }
 
   template <typename Z>

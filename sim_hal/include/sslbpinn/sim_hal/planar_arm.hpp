@@ -24,7 +24,7 @@ class PlanarArm {
   static constexpr int kJoints = N;
   using Vec = core::Vec<N>;
   using Mat = core::Mat<N>;
-  using Links = std::array<PlanarLink<N>, N>;
+  using Links = std::array<PlanarLink<N>, static_cast<std::size_t>(N)>;
 
   PlanarArm() = default;
   explicit PlanarArm(const Links& links) : links_(links) {}
@@ -72,7 +72,7 @@ class PlanarArm {
 
   // C_kj = sum_i c_ijk qd_i,  c_ijk = (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k) / 2.
   [[nodiscard]] Mat C(const Vec& q, const Vec& qd) const noexcept {
-    std::array<Mat, N> d;
+    std::array<Mat, static_cast<std::size_t>(N)> d;
     for (int n = 0; n < N; ++n) d[static_cast<std::size_t>(n)] = dM(q, n);
     Mat c = Mat::Zero();
     for (int k = 0; k < N; ++k)
@@ -103,12 +103,13 @@ class PlanarArm {
   Links links_{};
 };
 
-// A three-link arm of roughly the paper's two-link scale, for the genericity checks.
+// A three-link arm of the paper's two-link scale (M_11 of a few kg m^2, the distal link about
+// 0.2 kg m^2 like p2), for the genericity checks.
 inline PlanarArm<3> three_link_arm() {
   PlanarArm<3>::Links l{};
-  l[0] = {2.0, 0.5, 0.25, 0.05, 2.0};
-  l[1] = {1.5, 0.4, 0.2, 0.03, 1.0};
-  l[2] = {1.0, 0.3, 0.15, 0.01, 0.5};
+  l[0] = {6.0, 0.6, 0.3, 0.25, 5.0};
+  l[1] = {4.0, 0.5, 0.25, 0.12, 2.0};
+  l[2] = {2.5, 0.4, 0.2, 0.08, 1.0};
   return PlanarArm<3>(l);
 }
 

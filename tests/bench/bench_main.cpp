@@ -1,0 +1,4 @@
+// Catch2 main for the benchmarks.
+#define CATCH_CONFIG_MAIN
+
+#include <catch2/catch.hpp>
