@@ -44,18 +44,38 @@
 #   * $HIL_OUT   write result files here; its whole content is copied back to --out.
 #                guest.log (the script's stdout+stderr) and vm-* are reserved names.
 #   * $HIL_MODE  vm-icount | vm-realtime | native: tighten timing assertions only in vm-icount.
-#   * $HIL_LIB   sh helpers to source: hil_candump_start FILE [candump args] / hil_candump_stop
-#                (candump -L recording that is guaranteed to be listening before the call
-#                returns), hil_wait_receivers IFACE N [TIMEOUT_S], hil_log MSG.
+#   * $HIL_LIB   sh helpers (hil_guest_lib.sh) to source: hil_candump_start FILE [candump args]
+#                / hil_candump_stop (a candump -L recording that listens before the start call
+#                returns and has drained its socket before the stop call kills it),
+#                hil_receivers IFACE / hil_wait_receivers IFACE N [TIMEOUT_S] (count of CAN
+#                socket filters bound on IFACE: wait for a background process's sockets),
+#                hil_log MSG.
 #   * Tools: busybox applets and can-utils (candump, cansend, cangen, canplayer, canbusload,
 #     cansequence, cangw) in the VM; natively the host's can-utils.
 #   * The script's exit status is the run's verdict: 0 = pass. Background processes it started
 #     must be stopped before it exits (the VM powers off right after).
-#   A test with a plant and a controller as two processes passes both with --bin, starts the
-#   plant in the background, waits for its sockets with hil_wait_receivers, starts candump,
-#   runs the controller in the foreground, stops the rest, and leaves logs in $HIL_OUT for a
-#   host-side checker (run_hil.sh runs it after the guest script).
-#
+#   * VM facts: one vCPU (a SCHED_FIFO busy loop starves everything else); $HIL_OUT is in RAM
+#     (--memory); in vm-icount mode the guest clocks (CLOCK_REALTIME too, which starts at the
+#     host's time) run in virtual time and idle time costs no real time, so `sleep 10` is
+#     nearly free and guest-side timeouts are virtual. --timeout bounds the real time.
+#   * Reserved names in $HIL_OUT: guest.log, .hil-out, vm-*, native-*.
+#   Example, a controller against a simulated arm as two static processes:
+#       . "$HIL_LIB"
+#       n=$(hil_receivers "$HIL_IFACE")
+#       sslbpinn-plant --bus "can:$HIL_IFACE" --lockstep >"$HIL_OUT/plant.log" 2>&1 &
+#       plant=$!
+#       hil_wait_receivers "$HIL_IFACE" $((n + 1)) 30     # the plant's socket is bound
+#       hil_candump_start "$HIL_OUT/candump.log"
+#       rc=0
+#       CONTROLLER --bus "can:$HIL_IFACE" ... >"$HIL_OUT/controller.log" 2>&1 || rc=$?
+#       hil_candump_stop
+#       kill "$plant"; wait "$plant" || true
+#       exit "$rc"
+#   registered in tests/hil/CMakeLists.txt with
+#       sslbpinn_add_hil_test(tracking GUEST_SCRIPT tracking.sh BINS sslbpinn-plant CONTROLLER
+#                             CHECK tracking_check --log candump.log ...)
+#   where the checker (e.g. using candump_log.hpp) asserts reply counts and tracking RMS.
+
 # Result transfer: the guest packs $HIL_OUT as tar.gz, base64-encodes it between marker lines
 # on a second serial port (ttyS1, a file on the host) with its size, md5 and the script's exit
 # status; the host checks size and md5 before unpacking. The console (ttyS0) is saved as
