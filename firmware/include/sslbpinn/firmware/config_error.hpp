@@ -1,0 +1,26 @@
+// The one error type of configuration and weight files: which file, which key, what value, what is allowed.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+namespace sslbpinn::firmware {
+
+class ConfigError : public std::runtime_error {
+ public:
+  // key may be empty (an unreadable file, a syntax error); value is the offending text.
+  ConfigError(std::string file, std::string key, std::string value, std::string allowed);
+
+  [[nodiscard]] const std::string& file() const noexcept { return file_; }
+  [[nodiscard]] const std::string& key() const noexcept { return key_; }
+  [[nodiscard]] const std::string& value() const noexcept { return value_; }
+  [[nodiscard]] const std::string& allowed() const noexcept { return allowed_; }
+
+ private:
+  std::string file_, key_, value_, allowed_;
+};
+
+// Shortest text that reads back as the same double ("nan", "inf" for the non-finite).
+[[nodiscard]] std::string format_double(double v);
+
+}  // namespace sslbpinn::firmware

@@ -1,0 +1,69 @@
+// TOML configuration of the controller, the simulated plant and the simulation run.
+//
+// Tables and keys (every key optional, defaults as in core::ControllerConfig<2>,
+// sim::TwoLinkParameters and SimulationOptions; firmware/config/paper.toml lists them all):
+//   [gains]      alpha k1 k2 k3 k4 gamma_M gamma_C gamma_F gamma_G gamma1 gamma2 gamma3 gamma4 xi
+//   [projection] theta_bar_M theta_bar_C theta_bar_F theta_bar_G margin
+//   [options]    algebraic_loop fixed_point_iterations scalar_terms sign sign_epsilon
+//                regressor_norm gravity_net shadow_prediction_error prediction_error_feedback
+//                monitor_loop_gain
+//   [plant]      p1 p2 p3 fd1 fd2 fs1 fs2 g1 g2
+//   [simulation] duration rate noise snr_db plant_substeps q0 qd0 literal_typo
+//                qdd_average_window weight_init_bound
+// Unknown tables and keys, wrong types and out-of-range values throw ConfigError.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include "sslbpinn/core/controller_config.hpp"
+#include "sslbpinn/firmware/config_error.hpp"
+#include "sslbpinn/sim_hal/two_link_arm.hpp"
+
+namespace sslbpinn::firmware {
+
+// How a simulation run is set up (MATH.md section 5).
+struct SimulationOptions {
+  double duration = 50.0;   // [s]
+  double rate = 1000.0;     // controller rate [Hz]; dt = 1 / rate
+  bool noise = true;        // white Gaussian noise on the measured q and qd
+  double snr_db = 60.0;     // its signal-to-noise ratio [dB]
+  int plant_substeps = 1;   // RK4 steps of the plant per controller tick
+  std::array<double, 2> q0{0.4, -0.3};  // [rad]
+  std::array<double, 2> qd0{0.0, 0.0};  // [rad/s]
+  bool literal_typo = false;            // trajectory envelope 1 - exp(-0.1) as printed
+  double qdd_average_window = 0.01;     // [s] trailing window of the averaged-qdd f~ metric
+  double weight_init_bound = 1.0;       // initial weights U(-b, b)
+};
+
+struct RuntimeConfig {
+  core::ControllerConfig<2> controller{};
+  sim::TwoLinkParameters plant{};
+  SimulationOptions simulation{};
+};
+
+// Parses TOML text on top of `base` (keys not given keep base's values) and validates the result.
+// `source` names the text in errors (the file name).
+[[nodiscard]] RuntimeConfig parse_config(std::string_view text, const std::string& source,
+                                         const RuntimeConfig& base = RuntimeConfig{});
+
+// Reads and parses a file; an unreadable file throws ConfigError naming it.
+[[nodiscard]] RuntimeConfig load_config(const std::filesystem::path& file,
+                                        const RuntimeConfig& base = RuntimeConfig{});
+
+// Throws ConfigError for the first invalid value (core::validate, then plant and simulation).
+void validate(const RuntimeConfig& config, const std::string& source);
+
+// Reads a whole file; throws ConfigError naming it when it cannot be read.
+[[nodiscard]] std::string read_text_file(const std::filesystem::path& file);
+
+// Names of the option values, as written in the TOML file.
+[[nodiscard]] std::string_view to_string(core::Method m) noexcept;
+[[nodiscard]] std::string_view to_string(core::AlgebraicLoop v) noexcept;
+[[nodiscard]] std::string_view to_string(core::ScalarTerms v) noexcept;
+[[nodiscard]] std::string_view to_string(core::SignFunction v) noexcept;
+[[nodiscard]] std::string_view to_string(core::RegressorNorm v) noexcept;
+
+}  // namespace sslbpinn::firmware

@@ -1,0 +1,35 @@
+// Network weights as a TOML file: a [weights] table with arrays M, C, F (and G) in theta order.
+//
+// theta = [vec(v_0); ...; vec(v_k)], column-major, as core::TanhNet lays it out. Values are
+// written with 17 significant digits, so reading a written file gives back the same doubles.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "sslbpinn/firmware/config_error.hpp"
+
+namespace sslbpinn::firmware {
+
+struct WeightSet {
+  std::vector<double> M, C, F;
+  std::vector<double> G;  // empty when the controller has no gravity network
+};
+
+// How many values each array must have (kappa of each network); G = 0 means "no G array".
+struct WeightCounts {
+  std::size_t M = 0, C = 0, F = 0, G = 0;
+};
+
+// The file's text; `comment` lines (without '#') go on top, e.g. where the weights came from.
+[[nodiscard]] std::string format_weights(const WeightSet& w, std::string_view comment = {});
+void write_weights(const std::filesystem::path& file, const WeightSet& w, std::string_view comment = {});
+
+// Throws ConfigError naming the file, the key (weights.M, ...) and the expected count.
+[[nodiscard]] WeightSet parse_weights(std::string_view text, const std::string& source, const WeightCounts& expected);
+[[nodiscard]] WeightSet read_weights(const std::filesystem::path& file, const WeightCounts& expected);
+
+}  // namespace sslbpinn::firmware

@@ -1,0 +1,293 @@
+// sslbpinn-sim's flags, the thread pool over the runs, and where each output goes.
+#include "cli.hpp"
+
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <filesystem>
+#include <mutex>
+#include <optional>
+#include <ostream>
+#include <stdexcept>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+
+#include "experiment.hpp"
+#include "report.hpp"
+#include "seeds.hpp"
+
+extern char** environ;
+
+#ifndef SSLBPINN_PLOT_SCRIPT
+#define SSLBPINN_PLOT_SCRIPT "plot_results.py"
+#endif
+
+namespace sslbpinn::simapp {
+namespace {
+
+namespace fs = std::filesystem;
+using firmware::ConfigError;
+
+struct BadInput : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Runs a program with arguments (no shell); returns its exit status, or -1 if it could not start.
+int spawn_wait(const std::vector<std::string>& argv) {
+  std::vector<char*> cargv;
+  for (const std::string& a : argv) cargv.push_back(const_cast<char*>(a.c_str()));
+  cargv.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, cargv[0], nullptr, nullptr, cargv.data(), environ) != 0) return -1;
+  int status = 0;
+  if (waitpid(pid, &status, 0) < 0) return -1;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string env_or(const char* name, const char* fallback) {
+  const char* v = std::getenv(name);
+  return (v != nullptr && *v != '\0') ? v : fallback;
+}
+
+void require_parent_dir(const fs::path& file, const char* flag) {
+  const fs::path parent = file.parent_path();
+  std::error_code ec;
+  if (!parent.empty() && !fs::is_directory(parent, ec))
+    throw BadInput(std::string(flag) + " " + file.string() + ": directory " + parent.string() +
+                   " does not exist; allowed: a file in an existing directory");
+}
+
+double checked(const char* flag, double v, bool positive, double max = 1e300) {
+  if (!std::isfinite(v) || (positive && !(v > 0.0)) || v > max)
+    throw BadInput(std::string(flag) + " " + firmware::format_double(v) + ": allowed: " +
+                   (positive ? "a finite number > 0" : "a finite number") +
+                   (max < 1e300 ? " and <= " + firmware::format_double(max) : std::string()));
+  return v;
+}
+
+}  // namespace
+
+int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  CLI::App app{"sslbpinn-sim: the SS-LbPINN paper's two-link simulation (MATH.md sections 5 and 6).\n"
+               "Runs SS-LbPINN and the baseline closed loop for each seed, prints the paper's table beside\n"
+               "ours (mean +- sd over seeds) and writes the optional outputs.",
+               "sslbpinn-sim"};
+  std::string method = "both", seeds_text = "10", config_file, weights_in, weights_out, csv, summary_json,
+              preset = "model", plots_dir;
+  double duration = 0, rate = 0, snr_db = 0;
+  unsigned jobs = std::max(1u, std::thread::hardware_concurrency());
+  bool no_noise = false, quiet = false;
+
+  app.add_option("--method", method, "sslbpinn, baseline or both")
+      ->check(CLI::IsMember({"sslbpinn", "baseline", "both"}))
+      ->capture_default_str();
+  app.add_option("--seeds", seeds_text, "N (seeds 0..N-1), a range a-b, or a list like 0,3,7-9")
+      ->capture_default_str();
+  auto* o_duration = app.add_option("--duration", duration, "simulated time [s] (default 50)");
+  auto* o_rate = app.add_option("--rate", rate, "controller rate [Hz] (default 1000)");
+  auto* o_snr = app.add_option("--snr-db", snr_db, "measurement noise SNR [dB] (default 60)");
+  auto* o_nonoise = app.add_flag("--no-noise", no_noise, "noise-free measurements");
+  o_snr->excludes(o_nonoise);
+  app.add_option("--config", config_file, "TOML file: [gains] [projection] [options] [plant] [simulation]");
+  app.add_option("--weights-in", weights_in, "initial weights (TOML [weights]); the seed then drives only noise");
+  app.add_option("--weights-out", weights_out,
+                 "final weights (TOML); several runs: <stem>_<method>_seed<k><ext>");
+  app.add_option("--csv", csv, "per-tick trace; several runs: <stem>_<method>_seed<k><ext>");
+  app.add_option("--summary-json", summary_json, "metrics per method and seed, across-seed statistics");
+  app.add_option("--preset", preset,
+                 "model: the plant as stated (default); paper-levels: no Coulomb friction (fs1 = fs2 = 0) and "
+                 "per-entry RMS in the table")
+      ->check(CLI::IsMember({"model", "paper-levels"}))
+      ->capture_default_str();
+  app.add_option("--plots", plots_dir, "directory for PNG plots (needs /usr/bin/python3 with matplotlib)");
+  app.add_option("--jobs", jobs, "worker threads (default: all cores)")->check(CLI::Range(1u, 1024u))->capture_default_str();
+  app.add_flag("--quiet", quiet, "no progress on stderr");
+
+  std::vector<const char*> argv;
+  for (const std::string& a : args) argv.push_back(a.c_str());
+  try {
+    app.parse(static_cast<int>(argv.size()), argv.data());
+  } catch (const CLI::CallForHelp&) {
+    out << app.help();
+    return 0;
+  } catch (const CLI::ParseError& e) {
+    err << "sslbpinn-sim: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+
+  Summary summary;
+  std::optional<firmware::WeightSet> initial;
+  fs::path python, script;
+  try {
+    // Defaults, then the config file, then the preset, then the flags.
+    firmware::RuntimeConfig cfg;
+    if (!config_file.empty()) cfg = firmware::load_config(config_file);
+    if (preset == "paper-levels") cfg.plant.fs1 = cfg.plant.fs2 = 0.0;
+    if (*o_duration) cfg.simulation.duration = checked("--duration", duration, true);
+    if (*o_rate) cfg.simulation.rate = checked("--rate", rate, true, 1e6);
+    if (*o_snr) {
+      cfg.simulation.snr_db = checked("--snr-db", snr_db, false);
+      cfg.simulation.noise = true;
+    }
+    if (no_noise) cfg.simulation.noise = false;
+    firmware::validate(cfg, config_file.empty() ? std::string("command line") : config_file + " + command line");
+
+    try {
+      summary.seeds = parse_seeds(seeds_text);
+    } catch (const std::invalid_argument& e) {
+      throw BadInput(e.what());
+    }
+    if (method == "sslbpinn" || method == "both") summary.methods.push_back(core::Method::sslbpinn);
+    if (method == "baseline" || method == "both") summary.methods.push_back(core::Method::baseline);
+    if (!weights_in.empty())
+      initial = firmware::read_weights(weights_in, weight_counts(cfg.controller.gravity_net));
+
+    if (!weights_out.empty()) require_parent_dir(weights_out, "--weights-out");
+    if (!csv.empty()) require_parent_dir(csv, "--csv");
+    if (!summary_json.empty()) require_parent_dir(summary_json, "--summary-json");
+    if (!plots_dir.empty()) {
+      python = env_or("SSLBPINN_PYTHON", "/usr/bin/python3");
+      script = env_or("SSLBPINN_PLOT_SCRIPT", SSLBPINN_PLOT_SCRIPT);
+      std::error_code ec;
+      if (access(python.c_str(), X_OK) != 0)
+        throw BadInput("--plots: " + python.string() +
+                       " is missing or not executable; install python3 and python3-matplotlib "
+                       "(or set SSLBPINN_PYTHON)");
+      if (spawn_wait({python.string(), "-c", "import matplotlib, numpy"}) != 0)
+        throw BadInput("--plots: " + python.string() +
+                       " cannot import matplotlib and numpy; install python3-matplotlib (apt) or matplotlib (pip)");
+      if (!fs::is_regular_file(script, ec))
+        throw BadInput("--plots: plot script " + script.string() + " not found (set SSLBPINN_PLOT_SCRIPT)");
+      fs::create_directories(plots_dir, ec);
+      if (ec || !fs::is_directory(plots_dir))
+        throw BadInput("--plots " + plots_dir + ": cannot create the directory (" + ec.message() + ")");
+    }
+    summary.config = cfg;
+  } catch (const ConfigError& e) {
+    err << "sslbpinn-sim: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const BadInput& e) {
+    err << "sslbpinn-sim: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  summary.preset = preset;
+  summary.config_file = config_file;
+  summary.weights_in = weights_in;
+  summary.per_entry_table = preset == "paper-levels";
+
+  // One job per (seed, method); results land in their slot, so the order never depends on timing.
+  struct Job {
+    core::Method method;
+    std::uint64_t seed;
+  };
+  std::vector<Job> jobs_list;
+  for (std::uint64_t s : summary.seeds)
+    for (core::Method m : summary.methods) jobs_list.push_back({m, s});
+  const bool single = jobs_list.size() == 1;
+  // Plot rows are means over 10 ms blocks (5000 points for 50 s).
+  const long plot_block = std::max(1L, std::lround(0.01 * summary.config.simulation.rate));
+  summary.runs.resize(jobs_list.size());
+  summary.threads = static_cast<unsigned>(std::min<std::size_t>(jobs, jobs_list.size()));
+
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
+  std::mutex mu;
+  std::exception_ptr error;
+  std::size_t done = 0;
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  const auto start = std::chrono::steady_clock::now();
+  const std::string provenance_base = "sslbpinn-sim final weights: " + std::to_string(summary.config.simulation.duration) +
+                                      " s at " + std::to_string(summary.config.simulation.rate) + " Hz, preset " + preset;
+
+  const auto worker = [&] {
+    while (!failed) {
+      const std::size_t i = next.fetch_add(1);
+      if (i >= jobs_list.size()) return;
+      try {
+        RunRequest req;
+        req.method = jobs_list[i].method;
+        req.seed = jobs_list[i].seed;
+        req.initial = initial;
+        req.trace = !csv.empty();
+        req.plot_block_ticks = plots_dir.empty() ? 0 : plot_block;
+        RunResult r = run_experiment(summary.config, req);
+        if (!csv.empty())
+          write_trace_csv(run_path(csv, r.method, r.seed, single), r, summary.config.controller.gravity_net);
+        r.trace = {};
+        r.trace.shrink_to_fit();
+        if (!weights_out.empty())
+          firmware::write_weights(run_path(weights_out, r.method, r.seed, single), r.final_weights,
+                                  provenance_base + ", method " + std::string(firmware::to_string(r.method)) +
+                                      ", seed " + std::to_string(r.seed) +
+                                      (weights_in.empty() ? "" : ", initial weights " + weights_in));
+        std::lock_guard lock(mu);
+        summary.runs[i] = std::move(r);
+        ++done;
+        if (!quiet) {
+          char buf[160];
+          std::snprintf(buf, sizeof buf, "%s[%zu/%zu] %-8s seed %llu done in %.2f s", tty ? "\r" : "", done,
+                        jobs_list.size(), std::string(firmware::to_string(jobs_list[i].method)).c_str(),
+                        static_cast<unsigned long long>(jobs_list[i].seed), summary.runs[i].wall_seconds);
+          err << buf << (tty ? "" : "\n") << std::flush;
+        }
+      } catch (...) {
+        std::lock_guard lock(mu);
+        if (!error) error = std::current_exception();
+        failed = true;
+      }
+    }
+  };
+  {
+    std::vector<std::thread> pool;
+    for (unsigned t = 0; t < summary.threads; ++t) pool.emplace_back(worker);
+    for (std::thread& t : pool) t.join();
+  }
+  if (!quiet && tty) err << "\n";
+  summary.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (error) {
+    try {
+      std::rethrow_exception(error);
+    } catch (const std::exception& e) {
+      err << "sslbpinn-sim: run failed: " << e.what() << "\n";
+    }
+    return kExitRunFailed;
+  }
+
+  print_table(out, summary);
+  try {
+    if (!summary_json.empty()) write_summary_json(summary_json, summary);
+    if (!plots_dir.empty()) {
+      const fs::path data = fs::path(plots_dir) / "plot_data.csv";
+      write_plot_csv(data, summary.runs);
+      std::vector<std::string> cmd = {python.string(), script.string(), data.string(), plots_dir,
+                                      "--preset", preset};
+      if (spawn_wait(cmd) != 0) {
+        err << "sslbpinn-sim: the plot script " << script.string() << " failed\n";
+        return kExitRunFailed;
+      }
+      if (!quiet) err << "plots written to " << plots_dir << "\n";
+    }
+  } catch (const std::exception& e) {
+    err << "sslbpinn-sim: " << e.what() << "\n";
+    return kExitRunFailed;
+  }
+  for (const RunResult& r : summary.runs)
+    for (double v : r.metrics.rms)
+      if (!std::isfinite(v)) {
+        err << "sslbpinn-sim: a metric is not finite (method " << firmware::to_string(r.method) << ", seed "
+            << r.seed << ")\n";
+        return kExitRunFailed;
+      }
+  return 0;
+}
+
+}  // namespace sslbpinn::simapp

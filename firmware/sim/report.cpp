@@ -1,0 +1,383 @@
+// The printed table, the summary JSON and the CSV files.
+#include "report.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <ostream>
+
+#include <nlohmann/json.hpp>
+
+#include "seeds.hpp"
+
+namespace sslbpinn::simapp {
+namespace {
+
+using nlohmann::json;
+
+std::string method_name(core::Method m) { return std::string(firmware::to_string(m)); }
+
+std::ofstream open_out(const std::filesystem::path& file) {
+  std::ofstream out(file, std::ios::binary | std::ios::trunc);
+  if (!out) throw firmware::ConfigError(file.string(), "", "cannot be opened for writing", "a writable path");
+  return out;
+}
+
+void finish(std::ofstream& out, const std::filesystem::path& file) {
+  out.flush();
+  if (!out) throw firmware::ConfigError(file.string(), "", "write failed", "a writable path");
+}
+
+// The paper's Table 1 and text (Section 5), for our rows; nullopt where it gives none.
+struct PaperRow {
+  std::optional<double> baseline, sslbpinn;
+  int decimals = 3;  // as printed in the paper
+};
+PaperRow paper_value(Rms r) {
+  switch (r) {
+    case Rms::ftilde: return {3.781, 3.030};
+    case Rms::M: return {1.271, 1.209};
+    case Rms::C: return {6.469, 5.060};
+    case Rms::F: return {6.187, 6.032};
+    case Rms::Etilde: return {std::nullopt, 0.0048, 4};
+    case Rms::e: return {0.0194, 0.0195, 4};
+    case Rms::tau: return {7.350, 7.345};
+    default: return {};
+  }
+}
+
+std::vector<const RunResult*> runs_of(const Summary& s, core::Method m) {
+  std::vector<const RunResult*> out;
+  for (const RunResult& r : s.runs)
+    if (r.method == m) out.push_back(&r);
+  return out;
+}
+
+std::vector<double> column(const std::vector<const RunResult*>& runs, Rms r, bool per_entry) {
+  std::vector<double> v;
+  for (const RunResult* x : runs) v.push_back(per_entry ? x->metrics.per_entry(r) : x->metrics[r]);
+  return v;
+}
+
+template <typename F>
+std::vector<double> column_of(const std::vector<const RunResult*>& runs, F f) {
+  std::vector<double> v;
+  for (const RunResult* x : runs) v.push_back(f(x->metrics));
+  return v;
+}
+
+// Per-seed improvement for seeds present in both methods.
+std::vector<double> paired_improvements(const Summary& s, Rms r) {
+  std::vector<double> v;
+  const auto ss = runs_of(s, core::Method::sslbpinn), bl = runs_of(s, core::Method::baseline);
+  for (const RunResult* a : ss)
+    for (const RunResult* b : bl)
+      if (a->seed == b->seed) v.push_back(improvement_percent(b->metrics[r], a->metrics[r]));
+  return v;
+}
+
+json number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+json metrics_json(const Metrics& m) {
+  json j;
+  json pe;
+  for (std::size_t i = 0; i < kRmsCount; ++i) {
+    const std::string key = "rms_" + std::string(kRmsInfo[i].name);
+    j[key] = number(m.rms[i]);
+    pe[key] = number(m.per_entry(static_cast<Rms>(i)));
+  }
+  j["per_entry"] = pe;
+  j["projection_hits"] = m.projection_hits;
+  j["projection_clips"] = m.projection_clips;
+  j["max_theta_norm"] = m.max_theta_norm;
+  j["max_theta_norm_M"] = m.max_theta_norm_net[0];
+  j["max_theta_norm_C"] = m.max_theta_norm_net[1];
+  j["max_theta_norm_F"] = m.max_theta_norm_net[2];
+  j["max_theta_norm_G"] = m.max_theta_norm_net[3];
+  j["loop_not_contracting"] = m.loop_not_contracting;
+  j["ticks"] = m.ticks;
+  return j;
+}
+
+// Mean and sd across seeds of every numeric metric.
+std::pair<json, json> across_seeds(const std::vector<const RunResult*>& runs) {
+  json mean, sd, pe_mean, pe_sd;
+  for (std::size_t i = 0; i < kRmsCount; ++i) {
+    const std::string key = "rms_" + std::string(kRmsInfo[i].name);
+    const Stats a = stats(column(runs, static_cast<Rms>(i), false));
+    const Stats b = stats(column(runs, static_cast<Rms>(i), true));
+    mean[key] = number(a.mean);
+    sd[key] = number(a.sd);
+    pe_mean[key] = number(b.mean);
+    pe_sd[key] = number(b.sd);
+  }
+  mean["per_entry"] = pe_mean;
+  sd["per_entry"] = pe_sd;
+  const std::pair<const char*, double (*)(const Metrics&)> others[] = {
+      {"projection_hits", [](const Metrics& m) { return static_cast<double>(m.projection_hits); }},
+      {"projection_clips", [](const Metrics& m) { return static_cast<double>(m.projection_clips); }},
+      {"max_theta_norm", [](const Metrics& m) { return m.max_theta_norm; }},
+      {"loop_not_contracting", [](const Metrics& m) { return static_cast<double>(m.loop_not_contracting); }},
+  };
+  for (const auto& [key, f] : others) {
+    const Stats st = stats(column_of(runs, f));
+    mean[key] = number(st.mean);
+    sd[key] = number(st.sd);
+  }
+  return {mean, sd};
+}
+
+json settings_json(const Summary& s) {
+  const firmware::RuntimeConfig& c = s.config;
+  const core::Gains<2>& g = c.controller.gains;
+  const sim::TwoLinkParameters& p = c.plant;
+  const firmware::SimulationOptions& so = c.simulation;
+  json j;
+  for (core::Method m : s.methods) j["methods"].push_back(method_name(m));
+  j["seeds"] = s.seeds;
+  j["preset"] = s.preset;
+  j["config_file"] = s.config_file.empty() ? json(nullptr) : json(s.config_file);
+  j["weights_in"] = s.weights_in.empty() ? json(nullptr) : json(s.weights_in);
+  j["initial_weights"] = s.weights_in.empty() ? "U(-b, b) from std::mt19937_64(seed), order M, C, F, G"
+                                              : "from weights_in (the seed drives only the noise)";
+  j["gains"] = {{"alpha", g.alpha},     {"k1", g.k1},         {"k2", g.k2},         {"k3", g.k3},
+                {"k4", g.k4},           {"gamma_M", g.gamma_M}, {"gamma_C", g.gamma_C}, {"gamma_F", g.gamma_F},
+                {"gamma_G", g.gamma_G}, {"gamma1", g.gamma1}, {"gamma2", g.gamma2}, {"gamma3", g.gamma3},
+                {"gamma4", g.gamma4},   {"xi", {g.xi(0), g.xi(1)}}};
+  const core::ControllerConfig<2>& cc = c.controller;
+  j["projection"] = {{"theta_bar_M", cc.bound_M.theta_bar}, {"theta_bar_C", cc.bound_C.theta_bar},
+                     {"theta_bar_F", cc.bound_F.theta_bar}, {"theta_bar_G", cc.bound_G.theta_bar},
+                     {"margin", cc.bound_M.margin}};
+  j["options"] = {{"algebraic_loop", firmware::to_string(cc.algebraic_loop)},
+                  {"fixed_point_iterations", cc.fixed_point_iterations},
+                  {"scalar_terms", firmware::to_string(cc.scalar_terms)},
+                  {"sign", firmware::to_string(cc.sign)},
+                  {"sign_epsilon", cc.sign_epsilon},
+                  {"regressor_norm", firmware::to_string(cc.regressor_norm)},
+                  {"gravity_net", cc.gravity_net},
+                  {"shadow_prediction_error", cc.shadow_prediction_error},
+                  {"prediction_error_feedback", cc.prediction_error_feedback},
+                  {"monitor_loop_gain", cc.monitor_loop_gain}};
+  j["plant"] = {{"p1", p.p1},   {"p2", p.p2},   {"p3", p.p3}, {"fd1", p.fd1}, {"fd2", p.fd2},
+                {"fs1", p.fs1}, {"fs2", p.fs2}, {"g1", p.g1}, {"g2", p.g2}};
+  j["simulation"] = {{"duration", so.duration},
+                     {"rate", so.rate},
+                     {"noise", so.noise},
+                     {"snr_db", so.noise ? json(so.snr_db) : json(nullptr)},
+                     {"plant_substeps", so.plant_substeps},
+                     {"q0", so.q0},
+                     {"qd0", so.qd0},
+                     {"literal_typo", so.literal_typo},
+                     {"qdd_average_window", so.qdd_average_window},
+                     {"weight_init_bound", so.weight_init_bound}};
+  j["wall_seconds"] = s.wall_seconds;
+  j["threads"] = s.threads;
+  return j;
+}
+
+// %.<digits>g, or %.<digits>f with fixed; "-" for NaN.
+std::string fmt(int digits, double v, bool fixed = false) {
+  if (!std::isfinite(v)) return std::isnan(v) ? "-" : "inf";
+  char buf[64];
+  if (fixed) {
+    std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  } else {
+    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  }
+  return buf;
+}
+
+std::string mean_sd(const Stats& st) {
+  std::string out = fmt(4, st.mean);
+  if (st.n >= 2) out += " +- " + fmt(2, st.sd);
+  return out;
+}
+
+std::string pad(const std::string& s, std::size_t w) { return s.size() >= w ? s + " " : s + std::string(w - s.size(), ' '); }
+
+}  // namespace
+
+std::filesystem::path run_path(const std::filesystem::path& base, core::Method method, std::uint64_t seed,
+                               bool single_run) {
+  if (single_run) return base;
+  std::filesystem::path out = base.parent_path();
+  out /= base.stem().string() + "_" + method_name(method) + "_seed" + std::to_string(seed) + base.extension().string();
+  return out;
+}
+
+std::vector<std::string> trace_columns(bool gravity_net) {
+  std::vector<std::string> c = {"t",  "q1", "q2", "qd1", "qd2", "q_d1", "q_d2", "e1", "e2",
+                                "r1", "r2", "tau1", "tau2", "theta_M", "theta_C", "theta_F"};
+  if (gravity_net) c.emplace_back("theta_G");
+  for (const RmsInfo& i : kRmsInfo) c.emplace_back(i.name);
+  return c;
+}
+
+void write_trace_csv(const std::filesystem::path& file, const RunResult& run, bool gravity_net) {
+  std::ofstream out = open_out(file);
+  const std::vector<std::string> cols = trace_columns(gravity_net);
+  for (std::size_t i = 0; i < cols.size(); ++i) out << (i ? "," : "") << cols[i];
+  out << '\n';
+  std::string line;
+  char buf[32];
+  const auto put = [&](double v) {
+    std::snprintf(buf, sizeof buf, "%.9g,", v);
+    line += buf;
+  };
+  for (const TraceRow& r : run.trace) {
+    line.clear();
+    put(r.t);
+    for (const auto* a : {&r.q, &r.qd, &r.q_d, &r.e, &r.r, &r.tau}) {
+      put((*a)[0]);
+      put((*a)[1]);
+    }
+    for (std::size_t i = 0; i < (gravity_net ? 4u : 3u); ++i) put(r.theta[i]);
+    for (std::size_t i = 0; i < kRmsCount; ++i) {
+      // Etilde and the skew residual are scalars: the signed value (its RMS is that of the norm).
+      const Rms id = static_cast<Rms>(i);
+      put(id == Rms::Etilde ? r.Etilde : id == Rms::skew ? r.skew : r.norms[i]);
+    }
+    line.back() = '\n';
+    out << line;
+  }
+  finish(out, file);
+}
+
+void write_plot_csv(const std::filesystem::path& file, const std::vector<RunResult>& runs) {
+  std::ofstream out = open_out(file);
+  out << "method,seed,t";
+  for (const RmsInfo& i : kRmsInfo) out << ',' << i.name;
+  out << ",theta_M,theta_C,theta_F,theta_G\n";
+  char buf[32];
+  for (const RunResult& r : runs)
+    for (const PlotRow& p : r.plot) {
+      out << method_name(r.method) << ',' << r.seed;
+      std::snprintf(buf, sizeof buf, ",%.6g", p.t);
+      out << buf;
+      for (double v : p.norms) {
+        std::snprintf(buf, sizeof buf, ",%.7g", v);
+        out << buf;
+      }
+      for (double v : p.theta) {
+        std::snprintf(buf, sizeof buf, ",%.7g", v);
+        out << buf;
+      }
+      out << '\n';
+    }
+  finish(out, file);
+}
+
+void write_summary_json(const std::filesystem::path& file, const Summary& s) {
+  json j;
+  j["settings"] = settings_json(s);
+  json units;
+  for (const RmsInfo& i : kRmsInfo) units["rms_" + std::string(i.name)] = i.unit;
+  j["units"] = units;
+  j["notes"] = {
+      {"rms", "RMS over the run of the norm (Frobenius for M, C); per_entry = RMS / sqrt(#entries)"},
+      {"rms_ftilde", "f~ with the plant's instantaneous qdd at the tick's state and tau"},
+      {"rms_ftilde_avg", "f~ with qdd averaged over the trailing qdd_average_window"},
+      {"rms_ftilde_des", "f~ with the desired qdd_d"},
+      {"rms_Etilde", "the baseline integrates Ehat without feeding it back (shadow_prediction_error)"},
+      {"improvement_percent", "(baseline - sslbpinn) / baseline * 100 of the across-seed means"}};
+  std::map<core::Method, json> means;
+  for (core::Method m : s.methods) {
+    const auto runs = runs_of(s, m);
+    json jr = json::array();
+    for (const RunResult* r : runs) {
+      json one = metrics_json(r->metrics);
+      one["seed"] = r->seed;
+      one["wall_seconds"] = r->wall_seconds;
+      jr.push_back(one);
+    }
+    const auto [mean, sd] = across_seeds(runs);
+    j[method_name(m)] = {{"runs", jr}, {"mean", mean}, {"sd", sd}};
+    means[m] = mean;
+  }
+  if (means.size() == 2) {
+    json imp, per_seed_mean, per_seed_sd;
+    for (std::size_t i = 0; i < kRmsCount; ++i) {
+      const std::string key = "rms_" + std::string(kRmsInfo[i].name);
+      const json& b = means[core::Method::baseline][key];
+      const json& a = means[core::Method::sslbpinn][key];
+      imp[key] = (b.is_number() && a.is_number()) ? number(improvement_percent(b.get<double>(), a.get<double>()))
+                                                  : json(nullptr);
+      const Stats st = stats(paired_improvements(s, static_cast<Rms>(i)));
+      per_seed_mean[key] = number(st.mean);
+      per_seed_sd[key] = number(st.sd);
+    }
+    j["improvement_percent"] = imp;
+    j["improvement_percent_per_seed"] = {{"mean", per_seed_mean}, {"sd", per_seed_sd}};
+  }
+  json paper;
+  for (std::size_t i = 0; i < kRmsCount; ++i) {
+    const PaperRow p = paper_value(static_cast<Rms>(i));
+    if (!p.baseline && !p.sslbpinn) continue;
+    const std::string key = "rms_" + std::string(kRmsInfo[i].name);
+    paper["baseline"][key] = p.baseline ? json(*p.baseline) : json(nullptr);
+    paper["sslbpinn"][key] = p.sslbpinn ? json(*p.sslbpinn) : json(nullptr);
+  }
+  j["paper"] = paper;
+  std::ofstream out = open_out(file);
+  out << j.dump(2) << '\n';
+  finish(out, file);
+}
+
+void print_table(std::ostream& out, const Summary& s) {
+  const firmware::SimulationOptions& so = s.config.simulation;
+  const bool pe = s.per_entry_table;
+  const auto ss = runs_of(s, core::Method::sslbpinn), bl = runs_of(s, core::Method::baseline);
+  const bool both = !ss.empty() && !bl.empty();
+  out << "SS-LbPINN two-link simulation: " << s.seeds.size() << " seed(s) " << format_seeds(s.seeds) << ", "
+      << so.duration << " s at " << so.rate << " Hz, RK4 x" << so.plant_substeps << ", "
+      << (so.noise ? fmt(6, so.snr_db) + " dB SNR noise" : std::string("no noise")) << ", plant "
+      << (s.preset == "paper-levels" ? "without Coulomb friction (paper-levels)" : "as stated (model)")
+      << (s.weights_in.empty() ? "" : ", initial weights from " + s.weights_in) << "\n";
+  out << "RMS over the run of " << (pe ? "all entries (per entry)" : "the norm") << "; ours: mean +- sd over seeds; "
+      << "impr. = (baseline - SS-LbPINN) / baseline in %\n\n";
+
+  const std::size_t w0 = 23, w1 = 10, w2 = 10, w3 = 21;
+  out << pad("", w0) << pad("", w1) << pad("paper (1 draw)", 3 * w2) << "  ours\n";
+  out << pad("metric", w0) << pad("unit", w1) << pad("baseline", w2) << pad("SS-LbPINN", w2) << pad("impr.%", w2)
+      << "  " << pad("baseline", w3) << pad("SS-LbPINN", w3) << pad("impr.%", 8) << "impr.% per seed\n";
+  out << std::string(w0 + w1 + 3 * w2 + 2 + 2 * w3 + 8 + 16, '-') << '\n';
+  const Rms order[] = {Rms::ftilde, Rms::ftilde_avg, Rms::ftilde_des, Rms::M, Rms::C, Rms::F,
+                       Rms::Etilde, Rms::e, Rms::tau, Rms::skew};
+  for (Rms r : order) {
+    const RmsInfo& ri = info(r);
+    const PaperRow p = paper_value(r);
+    std::string line = pad(std::string(ri.label), w0) + pad(std::string(ri.unit), w1);
+    line += pad(p.baseline ? fmt(p.decimals, *p.baseline, true) : "-", w2);
+    line += pad(p.sslbpinn ? fmt(p.decimals, *p.sslbpinn, true) : "-", w2);
+    line += pad(p.baseline && p.sslbpinn ? fmt(2, improvement_percent(*p.baseline, *p.sslbpinn), true) : "-", w2);
+    const Stats b = stats(column(bl, r, pe)), a = stats(column(ss, r, pe));
+    line += "  " + pad(bl.empty() ? "-" : mean_sd(b), w3) + pad(ss.empty() ? "-" : mean_sd(a), w3);
+    if (both) {
+      line += pad(fmt(2, improvement_percent(b.mean, a.mean), true), 8);
+      const Stats st = stats(paired_improvements(s, r));
+      line += fmt(2, st.mean, true) + (st.n >= 2 ? " +- " + fmt(2, st.sd, true) : std::string());
+    }
+    out << line << '\n';
+  }
+  out << '\n';
+  const auto count_line = [&](const char* label, auto f) {
+    std::string line = pad(label, w0 + w1 + 3 * w2);
+    line += "  " + pad(bl.empty() ? "-" : mean_sd(stats(column_of(bl, f))), w3);
+    line += pad(ss.empty() ? "-" : mean_sd(stats(column_of(ss, f))), w3);
+    out << line << '\n';
+  };
+  count_line("projection hits (ticks x nets)", [](const Metrics& m) { return static_cast<double>(m.projection_hits); });
+  count_line("projection clips", [](const Metrics& m) { return static_cast<double>(m.projection_clips); });
+  count_line("max |theta_i| over the run", [](const Metrics& m) { return m.max_theta_norm; });
+  count_line("algebraic loop not contracting", [](const Metrics& m) { return static_cast<double>(m.loop_not_contracting); });
+  out << "\nThe paper's f~ row is placed at the plant-qdd row (it does not say which qdd); the paper's\n"
+         "|Etilde| row has no baseline value; ours for the baseline is its shadow filter (not fed back).\n";
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "Wall time %.2f s for %zu runs on %u threads.\n", s.wall_seconds, s.runs.size(),
+                s.threads);
+  out << buf;
+}
+
+}  // namespace sslbpinn::simapp

@@ -1,0 +1,44 @@
+// What a set of runs produces: the printed table, the summary JSON, per-run CSV traces and the
+// decimated CSV the plot script reads.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "experiment.hpp"
+
+namespace sslbpinn::simapp {
+
+struct Summary {
+  std::vector<core::Method> methods;
+  std::vector<std::uint64_t> seeds;
+  std::string preset;       // "model" (as stated) or "paper-levels"
+  std::string config_file;  // empty: built-in defaults
+  std::string weights_in;   // empty: U(-b, b) from the seed
+  bool per_entry_table = false;
+  firmware::RuntimeConfig config;
+  std::vector<RunResult> runs;  // metrics only (traces dropped)
+  double wall_seconds = 0.0;
+  unsigned threads = 1;
+};
+
+// FILE itself for a single run; otherwise <stem>_<method>_seed<k><ext> beside it.
+[[nodiscard]] std::filesystem::path run_path(const std::filesystem::path& base, core::Method method,
+                                             std::uint64_t seed, bool single_run);
+
+// Column names of the per-tick CSV (one name per column, the summary's names without "rms_").
+[[nodiscard]] std::vector<std::string> trace_columns(bool gravity_net);
+void write_trace_csv(const std::filesystem::path& file, const RunResult& run, bool gravity_net);
+
+// Block means of every run's norms (one row per block), for plot_results.py.
+void write_plot_csv(const std::filesystem::path& file, const std::vector<RunResult>& runs);
+
+void write_summary_json(const std::filesystem::path& file, const Summary& s);
+
+// The paper's values beside ours (mean +- sd over seeds) and the improvements.
+void print_table(std::ostream& out, const Summary& s);
+
+}  // namespace sslbpinn::simapp

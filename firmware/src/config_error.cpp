@@ -1,0 +1,38 @@
+// ConfigError's message: "<file>: <key> = <value>; allowed: <allowed>".
+#include "sslbpinn/firmware/config_error.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <system_error>
+
+namespace sslbpinn::firmware {
+namespace {
+
+std::string message(const std::string& file, const std::string& key, const std::string& value,
+                    const std::string& allowed) {
+  std::string m = file.empty() ? std::string("<input>") : file;
+  m += ": ";
+  if (!key.empty()) m += key + " = ";
+  m += value;
+  m += "; allowed: " + allowed;
+  return m;
+}
+
+}  // namespace
+
+ConfigError::ConfigError(std::string file, std::string key, std::string value, std::string allowed)
+    : std::runtime_error(message(file, key, value, allowed)),
+      file_(std::move(file)),
+      key_(std::move(key)),
+      value_(std::move(value)),
+      allowed_(std::move(allowed)) {}
+
+std::string format_double(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return res.ec == std::errc{} ? std::string(buf, res.ptr) : std::string("?");
+}
+
+}  // namespace sslbpinn::firmware

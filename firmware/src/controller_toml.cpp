@@ -1,0 +1,334 @@
+// Parses the [gains], [projection], [options], [plant] and [simulation] tables (see the header).
+#include "sslbpinn/firmware/controller_toml.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <utility>
+#include <vector>
+
+#include <toml++/toml.h>
+
+namespace sslbpinn::firmware {
+namespace {
+
+// The value as the user wrote it (numbers in their shortest form).
+std::string node_text(const toml::node& n) {
+  if (const auto* str = n.as_string()) return '"' + str->get() + '"';
+  if (const auto* f = n.as_floating_point()) return format_double(f->get());
+  if (const auto* i = n.as_integer()) return std::to_string(i->get());
+  if (const auto* a = n.as_array()) {
+    std::string out = "[";
+    for (const toml::node& e : *a) out += (out.size() > 1 ? ", " : "") + node_text(e);
+    return out + "]";
+  }
+  if (n.is_table()) return "a table";
+  std::ostringstream s;
+  n.visit([&s](const auto& v) { s << v; });
+  return s.str();
+}
+
+std::string join(const std::vector<std::string>& names) {
+  std::string out;
+  for (const std::string& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
+// Reads the keys of one table, remembering which were asked for so unknown keys can be rejected.
+class TableReader {
+ public:
+  TableReader(const toml::table* t, std::string name, const std::string& file)
+      : t_(t), name_(std::move(name)), file_(file) {}
+
+  void number(const char* key, double& out) {
+    const toml::node* n = find(key);
+    if (n == nullptr) return;
+    if (const auto* f = n->as_floating_point()) {
+      out = f->get();
+    } else if (const auto* i = n->as_integer()) {
+      out = static_cast<double>(i->get());
+    } else {
+      fail(key, *n, "a number");
+    }
+  }
+
+  void integer(const char* key, int& out, int lo, int hi) {
+    const toml::node* n = find(key);
+    if (n == nullptr) return;
+    const std::string range = "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+    const auto* i = n->as_integer();
+    if (i == nullptr || i->get() < lo || i->get() > hi) fail(key, *n, range);
+    out = static_cast<int>(i->get());
+  }
+
+  void boolean(const char* key, bool& out) {
+    const toml::node* n = find(key);
+    if (n == nullptr) return;
+    const auto* b = n->as_boolean();
+    if (b == nullptr) fail(key, *n, "true or false");
+    out = b->get();
+  }
+
+  // An enumeration written as one of its names.
+  template <typename E>
+  void choice(const char* key, E& out, std::initializer_list<std::pair<const char*, E>> names) {
+    const toml::node* n = find(key);
+    if (n == nullptr) return;
+    std::vector<std::string> allowed;
+    for (const auto& [name, v] : names) allowed.push_back(std::string("\"") + name + "\"");
+    const auto* s = n->as_string();
+    if (s != nullptr)
+      for (const auto& [name, v] : names)
+        if (s->get() == name) {
+          out = v;
+          return;
+        }
+    fail(key, *n, "one of " + join(allowed));
+  }
+
+  // A fixed-length array of numbers.
+  template <std::size_t K, typename Out>
+  void numbers(const char* key, Out& out) {
+    const toml::node* n = find(key);
+    if (n == nullptr) return;
+    const std::string allowed = "an array of " + std::to_string(K) + " numbers";
+    const auto* a = n->as_array();
+    if (a == nullptr || a->size() != K) fail(key, *n, allowed);
+    for (std::size_t i = 0; i < K; ++i) {
+      const toml::node& e = (*a)[i];
+      double v = 0.0;
+      if (const auto* f = e.as_floating_point()) {
+        v = f->get();
+      } else if (const auto* in = e.as_integer()) {
+        v = static_cast<double>(in->get());
+      } else {
+        fail(key, *n, allowed);
+      }
+      out[static_cast<decltype(out.size())>(i)] = v;
+    }
+  }
+
+  // Every key of the table must have been asked for.
+  void reject_unknown() const {
+    if (t_ == nullptr) return;
+    for (auto&& [k, v] : *t_) {
+      const std::string key(k.str());
+      bool known = false;
+      for (const std::string& a : asked_) known = known || a == key;
+      if (!known)
+        throw ConfigError(file_, name_ + "." + key, node_text(v), "the keys of [" + name_ + "]: " + join(asked_));
+    }
+  }
+
+ private:
+  const toml::node* find(const char* key) {
+    asked_.emplace_back(key);
+    return t_ == nullptr ? nullptr : t_->get(key);
+  }
+  [[noreturn]] void fail(const char* key, const toml::node& n, const std::string& allowed) const {
+    throw ConfigError(file_, name_ + "." + key, node_text(n), allowed);
+  }
+
+  const toml::table* t_;
+  std::string name_;
+  const std::string& file_;
+  std::vector<std::string> asked_;
+};
+
+[[noreturn]] void bad(const std::string& file, const std::string& key, double v, const std::string& allowed) {
+  throw ConfigError(file, key, format_double(v), allowed);
+}
+
+void require(bool ok, const std::string& file, const char* key, double v, const char* allowed) {
+  if (!ok) bad(file, key, v, allowed);
+}
+
+bool finite_nonnegative(double v) { return std::isfinite(v) && v >= 0.0; }
+bool finite_positive(double v) { return std::isfinite(v) && v > 0.0; }
+
+}  // namespace
+
+std::string_view to_string(core::Method m) noexcept {
+  return m == core::Method::sslbpinn ? "sslbpinn" : "baseline";
+}
+std::string_view to_string(core::AlgebraicLoop v) noexcept {
+  switch (v) {
+    case core::AlgebraicLoop::previous_tick: return "previous_tick";
+    case core::AlgebraicLoop::fixed_point: return "fixed_point";
+    case core::AlgebraicLoop::exact_solve: return "exact_solve";
+  }
+  return "?";
+}
+std::string_view to_string(core::ScalarTerms v) noexcept {
+  return v == core::ScalarTerms::ones_vector ? "ones_vector" : "scalar";
+}
+std::string_view to_string(core::SignFunction v) noexcept {
+  return v == core::SignFunction::exact ? "exact" : "smooth";
+}
+std::string_view to_string(core::RegressorNorm v) noexcept {
+  return v == core::RegressorNorm::induced_2 ? "induced_2" : "frobenius";
+}
+
+std::string read_text_file(const std::filesystem::path& file) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec))
+    throw ConfigError(file.string(), "", "is a directory", "a readable file");
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    const std::string why = std::filesystem::exists(file, ec) ? "cannot be opened (permission?)" : "does not exist";
+    throw ConfigError(file.string(), "", why, "a readable file");
+  }
+  std::ostringstream s;
+  s << in.rdbuf();
+  if (in.bad()) throw ConfigError(file.string(), "", "read error", "a readable file");
+  return s.str();
+}
+
+RuntimeConfig parse_config(std::string_view text, const std::string& source, const RuntimeConfig& base) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream where;
+    where << "syntax error at line " << e.source().begin.line << ", column " << e.source().begin.column
+          << ": " << e.description();
+    throw ConfigError(source, "", where.str(), "TOML 1.0 (https://toml.io)");
+  }
+
+  static const char* const kTables[] = {"gains", "projection", "options", "plant", "simulation"};
+  for (auto&& [k, v] : root) {
+    bool known = false;
+    for (const char* t : kTables) known = known || k.str() == t;
+    if (!known || !v.is_table())
+      throw ConfigError(source, std::string(k.str()), node_text(v),
+                        "the tables [gains], [projection], [options], [plant], [simulation]");
+  }
+
+  RuntimeConfig c = base;
+  {
+    core::Gains<2>& g = c.controller.gains;
+    TableReader r(root["gains"].as_table(), "gains", source);
+    r.number("alpha", g.alpha);
+    r.number("k1", g.k1);
+    r.number("k2", g.k2);
+    r.number("k3", g.k3);
+    r.number("k4", g.k4);
+    r.number("gamma_M", g.gamma_M);
+    r.number("gamma_C", g.gamma_C);
+    r.number("gamma_F", g.gamma_F);
+    r.number("gamma_G", g.gamma_G);
+    r.number("gamma1", g.gamma1);
+    r.number("gamma2", g.gamma2);
+    r.number("gamma3", g.gamma3);
+    r.number("gamma4", g.gamma4);
+    r.numbers<2>("xi", g.xi);
+    r.reject_unknown();
+  }
+  {
+    core::ControllerConfig<2>& cc = c.controller;
+    TableReader r(root["projection"].as_table(), "projection", source);
+    r.number("theta_bar_M", cc.bound_M.theta_bar);
+    r.number("theta_bar_C", cc.bound_C.theta_bar);
+    r.number("theta_bar_F", cc.bound_F.theta_bar);
+    r.number("theta_bar_G", cc.bound_G.theta_bar);
+    double margin = cc.bound_M.margin;
+    r.number("margin", margin);
+    for (core::ProjectionBound* b : {&cc.bound_M, &cc.bound_C, &cc.bound_F, &cc.bound_G}) b->margin = margin;
+    r.reject_unknown();
+  }
+  {
+    core::ControllerConfig<2>& cc = c.controller;
+    TableReader r(root["options"].as_table(), "options", source);
+    r.choice("algebraic_loop", cc.algebraic_loop,
+             {{"previous_tick", core::AlgebraicLoop::previous_tick},
+              {"fixed_point", core::AlgebraicLoop::fixed_point},
+              {"exact_solve", core::AlgebraicLoop::exact_solve}});
+    r.integer("fixed_point_iterations", cc.fixed_point_iterations, 1, 100);
+    r.choice("scalar_terms", cc.scalar_terms,
+             {{"ones_vector", core::ScalarTerms::ones_vector}, {"scalar", core::ScalarTerms::scalar}});
+    r.choice("sign", cc.sign, {{"exact", core::SignFunction::exact}, {"smooth", core::SignFunction::smooth}});
+    r.number("sign_epsilon", cc.sign_epsilon);
+    r.choice("regressor_norm", cc.regressor_norm,
+             {{"induced_2", core::RegressorNorm::induced_2}, {"frobenius", core::RegressorNorm::frobenius}});
+    r.boolean("gravity_net", cc.gravity_net);
+    r.boolean("shadow_prediction_error", cc.shadow_prediction_error);
+    r.boolean("prediction_error_feedback", cc.prediction_error_feedback);
+    r.boolean("monitor_loop_gain", cc.monitor_loop_gain);
+    r.reject_unknown();
+  }
+  {
+    sim::TwoLinkParameters& p = c.plant;
+    TableReader r(root["plant"].as_table(), "plant", source);
+    r.number("p1", p.p1);
+    r.number("p2", p.p2);
+    r.number("p3", p.p3);
+    r.number("fd1", p.fd1);
+    r.number("fd2", p.fd2);
+    r.number("fs1", p.fs1);
+    r.number("fs2", p.fs2);
+    r.number("g1", p.g1);
+    r.number("g2", p.g2);
+    r.reject_unknown();
+  }
+  {
+    SimulationOptions& s = c.simulation;
+    TableReader r(root["simulation"].as_table(), "simulation", source);
+    r.number("duration", s.duration);
+    r.number("rate", s.rate);
+    r.boolean("noise", s.noise);
+    r.number("snr_db", s.snr_db);
+    r.integer("plant_substeps", s.plant_substeps, 1, 1000);
+    r.numbers<2>("q0", s.q0);
+    r.numbers<2>("qd0", s.qd0);
+    r.boolean("literal_typo", s.literal_typo);
+    r.number("qdd_average_window", s.qdd_average_window);
+    r.number("weight_init_bound", s.weight_init_bound);
+    r.reject_unknown();
+  }
+  validate(c, source);
+  return c;
+}
+
+RuntimeConfig load_config(const std::filesystem::path& file, const RuntimeConfig& base) {
+  return parse_config(read_text_file(file), file.string(), base);
+}
+
+void validate(const RuntimeConfig& c, const std::string& source) {
+  if (const core::ConfigIssue issue = core::validate(c.controller))
+    bad(source, issue.field, issue.value, issue.allowed);
+
+  const sim::TwoLinkParameters& p = c.plant;
+  const char* const nonneg = "a finite number >= 0";
+  require(finite_positive(p.p1), source, "plant.p1", p.p1, "a finite number > 0");
+  require(finite_positive(p.p2), source, "plant.p2", p.p2, "a finite number > 0");
+  require(finite_nonnegative(p.p3), source, "plant.p3", p.p3, nonneg);
+  // det M(q) = p1 p2 - p2^2 - p3^2 cos^2 q2: positive for every q iff p3^2 < p2 (p1 - p2).
+  if (!(p.p3 * p.p3 < p.p2 * (p.p1 - p.p2)))
+    bad(source, "plant.p3", p.p3,
+        "p3^2 < p2 (p1 - p2) = " + format_double(p.p2 * (p.p1 - p.p2)) + " (M(q) positive definite)");
+  require(finite_nonnegative(p.fd1), source, "plant.fd1", p.fd1, nonneg);
+  require(finite_nonnegative(p.fd2), source, "plant.fd2", p.fd2, nonneg);
+  require(finite_nonnegative(p.fs1), source, "plant.fs1", p.fs1, nonneg);
+  require(finite_nonnegative(p.fs2), source, "plant.fs2", p.fs2, nonneg);
+  require(std::isfinite(p.g1), source, "plant.g1", p.g1, "a finite number");
+  require(std::isfinite(p.g2), source, "plant.g2", p.g2, "a finite number");
+
+  const SimulationOptions& s = c.simulation;
+  require(finite_positive(s.duration), source, "simulation.duration", s.duration, "a finite number > 0 [s]");
+  require(finite_positive(s.rate) && s.rate <= 1e6, source, "simulation.rate", s.rate,
+          "a number in (0, 1e6] [Hz]");
+  if (!(s.duration * s.rate >= 1.0 && s.duration * s.rate <= 1e9))
+    bad(source, "simulation.duration", s.duration,
+        "duration * rate in [1, 1e9] ticks (rate " + format_double(s.rate) + " Hz)");
+  require(std::isfinite(s.snr_db), source, "simulation.snr_db", s.snr_db, "a finite number [dB]");
+  if (s.plant_substeps < 1 || s.plant_substeps > 1000)
+    bad(source, "simulation.plant_substeps", s.plant_substeps, "an integer in [1, 1000]");
+  for (double v : s.q0) require(std::isfinite(v), source, "simulation.q0", v, "finite numbers [rad]");
+  for (double v : s.qd0) require(std::isfinite(v), source, "simulation.qd0", v, "finite numbers [rad/s]");
+  require(finite_positive(s.qdd_average_window), source, "simulation.qdd_average_window",
+          s.qdd_average_window, "a finite number > 0 [s]");
+  require(finite_nonnegative(s.weight_init_bound), source, "simulation.weight_init_bound",
+          s.weight_init_bound, nonneg);
+}
+
+}  // namespace sslbpinn::firmware

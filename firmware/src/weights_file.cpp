@@ -1,0 +1,146 @@
+// Reads and writes the [weights] table, checking every array's length and every value.
+#include "sslbpinn/firmware/weights_file.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+#include "sslbpinn/firmware/controller_toml.hpp"
+
+namespace sslbpinn::firmware {
+namespace {
+
+// %.17g round-trips every double; a trailing ".0" keeps integral values TOML floats.
+void append_double(std::string& out, double v) {
+  if (std::isnan(v)) {
+    out += "nan";
+    return;
+  }
+  if (std::isinf(v)) {
+    out += v > 0 ? "inf" : "-inf";
+    return;
+  }
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  out += buf;
+  if (std::string_view(buf).find_first_of(".eE") == std::string_view::npos) out += ".0";
+}
+
+void append_array(std::string& out, const char* name, const std::vector<double>& v) {
+  out += name;
+  out += " = [";
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    out += (i % 4 == 0) ? "\n  " : " ";
+    append_double(out, v[i]);
+    out += ",";
+  }
+  out += "\n]\n";
+}
+
+std::string describe(const toml::node& n) {
+  if (n.is_array()) return "an array of " + std::to_string(n.as_array()->size()) + " values";
+  if (n.is_table()) return "a table";
+  if (const auto* f = n.as_floating_point()) return format_double(f->get());
+  if (const auto* str = n.as_string()) return '"' + str->get() + '"';
+  std::ostringstream s;
+  n.visit([&s](const auto& v) { s << v; });
+  return s.str();
+}
+
+std::vector<double> read_array(const toml::table& weights, const char* name, std::size_t count,
+                               const std::string& source) {
+  const std::string key = std::string("weights.") + name;
+  const std::string allowed = "an array of exactly " + std::to_string(count) + " finite numbers (kappa_" +
+                              name + ", theta order)";
+  const toml::node* n = weights.get(name);
+  if (n == nullptr) throw ConfigError(source, key, "missing", allowed);
+  const toml::array* a = n->as_array();
+  if (a == nullptr || a->size() != count) throw ConfigError(source, key, describe(*n), allowed);
+  std::vector<double> out(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    const toml::node& e = (*a)[i];
+    double v = 0.0;
+    if (const auto* f = e.as_floating_point()) {
+      v = f->get();
+    } else if (const auto* in = e.as_integer()) {
+      v = static_cast<double>(in->get());
+    } else {
+      throw ConfigError(source, key + "[" + std::to_string(i) + "]", describe(e), "a finite number");
+    }
+    if (!std::isfinite(v))
+      throw ConfigError(source, key + "[" + std::to_string(i) + "]", format_double(v), "a finite number");
+    out[i] = v;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string format_weights(const WeightSet& w, std::string_view comment) {
+  std::string out;
+  std::size_t start = 0;
+  while (start < comment.size()) {
+    const std::size_t end = std::min(comment.find('\n', start), comment.size());
+    out += "# ";
+    out += comment.substr(start, end - start);
+    out += "\n";
+    start = end + 1;
+  }
+  out += "# theta = [vec(v_0); ...; vec(v_k)] of each network, column-major (core::TanhNet order).\n";
+  out += "[weights]\n";
+  append_array(out, "M", w.M);
+  append_array(out, "C", w.C);
+  append_array(out, "F", w.F);
+  if (!w.G.empty()) append_array(out, "G", w.G);
+  return out;
+}
+
+void write_weights(const std::filesystem::path& file, const WeightSet& w, std::string_view comment) {
+  std::ofstream out(file, std::ios::binary | std::ios::trunc);
+  if (!out) throw ConfigError(file.string(), "", "cannot be opened for writing", "a writable path");
+  out << format_weights(w, comment);
+  out.flush();
+  if (!out) throw ConfigError(file.string(), "", "write failed", "a writable path");
+}
+
+WeightSet parse_weights(std::string_view text, const std::string& source, const WeightCounts& expected) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream where;
+    where << "syntax error at line " << e.source().begin.line << ", column " << e.source().begin.column
+          << ": " << e.description();
+    throw ConfigError(source, "", where.str(), "TOML 1.0 (https://toml.io)");
+  }
+  for (auto&& [k, v] : root)
+    if (k.str() != "weights")
+      throw ConfigError(source, std::string(k.str()), describe(v), "only the table [weights]");
+  const toml::table* t = root["weights"].as_table();
+  if (t == nullptr)
+    throw ConfigError(source, "weights", "missing", "a table [weights] with arrays M, C, F" +
+                                                         std::string(expected.G > 0 ? ", G" : ""));
+  for (auto&& [k, v] : *t) {
+    const std::string_view key = k.str();
+    const bool known = key == "M" || key == "C" || key == "F" || (key == "G" && expected.G > 0);
+    if (!known)
+      throw ConfigError(source, "weights." + std::string(key), describe(v),
+                        expected.G > 0 ? "the arrays M, C, F, G"
+                                       : "the arrays M, C, F (G only with options.gravity_net = true)");
+  }
+  WeightSet w;
+  w.M = read_array(*t, "M", expected.M, source);
+  w.C = read_array(*t, "C", expected.C, source);
+  w.F = read_array(*t, "F", expected.F, source);
+  if (expected.G > 0) w.G = read_array(*t, "G", expected.G, source);
+  return w;
+}
+
+WeightSet read_weights(const std::filesystem::path& file, const WeightCounts& expected) {
+  return parse_weights(read_text_file(file), file.string(), expected);
+}
+
+}  // namespace sslbpinn::firmware

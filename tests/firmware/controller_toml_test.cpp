@@ -1,0 +1,200 @@
+// The TOML configuration: defaults, overrides, and errors that name the key, value and range.
+#include "sslbpinn/firmware/controller_toml.hpp"
+
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace {
+
+using namespace sslbpinn;
+using firmware::ConfigError;
+using firmware::parse_config;
+using firmware::RuntimeConfig;
+
+// The error's message for a config text (fails the test if it parses).
+std::string error_of(const std::string& text) {
+  try {
+    (void)parse_config(text, "bad.toml");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no error for:\n" << text;
+  return {};
+}
+
+void expect_contains(const std::string& msg, std::initializer_list<const char*> parts) {
+  for (const char* p : parts) EXPECT_NE(msg.find(p), std::string::npos) << "'" << p << "' not in: " << msg;
+}
+
+TEST(ControllerToml, PaperFileEqualsTheBuiltInDefaults) {
+  const RuntimeConfig c = firmware::load_config(SSLBPINN_PAPER_TOML);
+  const RuntimeConfig d;
+  const auto& g = c.controller.gains;
+  const auto& h = d.controller.gains;
+  EXPECT_EQ(g.alpha, h.alpha);
+  EXPECT_EQ(g.k1, h.k1);
+  EXPECT_EQ(g.k2, h.k2);
+  EXPECT_EQ(g.k3, h.k3);
+  EXPECT_EQ(g.k4, h.k4);
+  EXPECT_EQ(g.gamma_M, h.gamma_M);
+  EXPECT_EQ(g.gamma_C, h.gamma_C);
+  EXPECT_EQ(g.gamma_F, h.gamma_F);
+  EXPECT_EQ(g.gamma_G, h.gamma_G);
+  EXPECT_EQ(g.gamma1, h.gamma1);
+  EXPECT_EQ(g.gamma2, h.gamma2);
+  EXPECT_EQ(g.gamma3, h.gamma3);
+  EXPECT_EQ(g.gamma4, h.gamma4);
+  EXPECT_EQ(g.xi, h.xi);
+  EXPECT_EQ(c.controller.bound_M.theta_bar, d.controller.bound_M.theta_bar);
+  EXPECT_EQ(c.controller.bound_G.theta_bar, d.controller.bound_G.theta_bar);
+  EXPECT_EQ(c.controller.bound_C.margin, d.controller.bound_C.margin);
+  EXPECT_EQ(c.controller.algebraic_loop, d.controller.algebraic_loop);
+  EXPECT_EQ(c.controller.fixed_point_iterations, d.controller.fixed_point_iterations);
+  EXPECT_EQ(c.controller.scalar_terms, d.controller.scalar_terms);
+  EXPECT_EQ(c.controller.sign, d.controller.sign);
+  EXPECT_EQ(c.controller.sign_epsilon, d.controller.sign_epsilon);
+  EXPECT_EQ(c.controller.regressor_norm, d.controller.regressor_norm);
+  EXPECT_EQ(c.controller.gravity_net, d.controller.gravity_net);
+  EXPECT_EQ(c.controller.shadow_prediction_error, d.controller.shadow_prediction_error);
+  EXPECT_EQ(c.controller.prediction_error_feedback, d.controller.prediction_error_feedback);
+  EXPECT_EQ(c.controller.monitor_loop_gain, d.controller.monitor_loop_gain);
+  EXPECT_EQ(c.plant.p1, d.plant.p1);
+  EXPECT_EQ(c.plant.p2, d.plant.p2);
+  EXPECT_EQ(c.plant.p3, d.plant.p3);
+  EXPECT_EQ(c.plant.fd1, d.plant.fd1);
+  EXPECT_EQ(c.plant.fd2, d.plant.fd2);
+  EXPECT_EQ(c.plant.fs1, d.plant.fs1);
+  EXPECT_EQ(c.plant.fs2, d.plant.fs2);
+  EXPECT_EQ(c.plant.g1, d.plant.g1);
+  EXPECT_EQ(c.plant.g2, d.plant.g2);
+  EXPECT_EQ(c.simulation.duration, d.simulation.duration);
+  EXPECT_EQ(c.simulation.rate, d.simulation.rate);
+  EXPECT_EQ(c.simulation.noise, d.simulation.noise);
+  EXPECT_EQ(c.simulation.snr_db, d.simulation.snr_db);
+  EXPECT_EQ(c.simulation.plant_substeps, d.simulation.plant_substeps);
+  EXPECT_EQ(c.simulation.q0, d.simulation.q0);
+  EXPECT_EQ(c.simulation.qd0, d.simulation.qd0);
+  EXPECT_EQ(c.simulation.literal_typo, d.simulation.literal_typo);
+  EXPECT_EQ(c.simulation.qdd_average_window, d.simulation.qdd_average_window);
+  EXPECT_EQ(c.simulation.weight_init_bound, d.simulation.weight_init_bound);
+}
+
+TEST(ControllerToml, KeysOverrideOnlyWhatTheyName) {
+  const RuntimeConfig c = parse_config(R"(
+[gains]
+k1 = 20          # an integer is read as a number
+xi = [0.5, 0.25]
+[projection]
+theta_bar_C = 12.5
+margin = 0.1
+[options]
+algebraic_loop = "exact_solve"
+sign = "smooth"
+gravity_net = true
+[plant]
+fs1 = 0
+p1 = 4.0
+[simulation]
+rate = 500
+plant_substeps = 4
+noise = false
+q0 = [0.1, 0.2]
+)",
+                                       "ok.toml");
+  EXPECT_EQ(c.controller.gains.k1, 20.0);
+  EXPECT_EQ(c.controller.gains.alpha, 3.8);
+  EXPECT_EQ(c.controller.gains.xi(0), 0.5);
+  EXPECT_EQ(c.controller.gains.xi(1), 0.25);
+  EXPECT_EQ(c.controller.bound_C.theta_bar, 12.5);
+  EXPECT_EQ(c.controller.bound_M.theta_bar, 50.0);
+  EXPECT_EQ(c.controller.bound_F.margin, 0.1);
+  EXPECT_EQ(c.controller.algebraic_loop, core::AlgebraicLoop::exact_solve);
+  EXPECT_EQ(c.controller.sign, core::SignFunction::smooth);
+  EXPECT_TRUE(c.controller.gravity_net);
+  EXPECT_EQ(c.plant.fs1, 0.0);
+  EXPECT_EQ(c.plant.fs2, 2.35);
+  EXPECT_EQ(c.plant.p1, 4.0);
+  EXPECT_EQ(c.simulation.rate, 500.0);
+  EXPECT_EQ(c.simulation.plant_substeps, 4);
+  EXPECT_FALSE(c.simulation.noise);
+  EXPECT_EQ(c.simulation.q0[1], 0.2);
+  EXPECT_EQ(c.simulation.duration, 50.0);
+}
+
+TEST(ControllerToml, UnknownKeyNamesItAndTheKnownKeys) {
+  const std::string m = error_of("[gains]\nalpah = 3.8\n");
+  expect_contains(m, {"bad.toml", "gains.alpah", "3.8", "alpha", "gamma_M", "xi"});
+}
+
+TEST(ControllerToml, UnknownTableIsRejected) {
+  expect_contains(error_of("[gain]\nalpha = 3.8\n"), {"bad.toml", "gain", "[gains]", "[simulation]"});
+  expect_contains(error_of("alpha = 3.8\n"), {"alpha", "3.8", "[gains]"});
+}
+
+TEST(ControllerToml, NegativeGainNamesKeyValueAndRange) {
+  expect_contains(error_of("[gains]\nk1 = -1.5\n"), {"bad.toml", "gains.k1", "-1.5", "> 0"});
+  expect_contains(error_of("[gains]\ngamma_C = -2\n"), {"gains.gamma_C", "-2", ">= 0"});
+  expect_contains(error_of("[projection]\ntheta_bar_F = 0\n"), {"projection.theta_bar_F", "0", "> 0"});
+  expect_contains(error_of("[projection]\nmargin = 1.0\n"), {"projection.margin", "1", "(0, 1)"});
+}
+
+TEST(ControllerToml, NanAndInfinityAreRejected) {
+  expect_contains(error_of("[gains]\nalpha = nan\n"), {"gains.alpha", "nan", "finite"});
+  expect_contains(error_of("[plant]\nfd1 = inf\n"), {"plant.fd1", "inf", "finite"});
+  expect_contains(error_of("[simulation]\nduration = nan\n"), {"simulation.duration", "nan", "> 0"});
+  expect_contains(error_of("[gains]\nxi = [0.4, nan]\n"), {"gains.xi", "nan", "> 0"});
+}
+
+TEST(ControllerToml, WrongTypeNamesTheExpectedType) {
+  expect_contains(error_of("[gains]\nk1 = \"big\"\n"), {"gains.k1", "\"big\"", "a number"});
+  expect_contains(error_of("[options]\ngravity_net = 1\n"), {"options.gravity_net", "1", "true or false"});
+  expect_contains(error_of("[options]\nsign = \"fast\"\n"), {"options.sign", "\"fast\"", "\"exact\"", "\"smooth\""});
+  expect_contains(error_of("[simulation]\nplant_substeps = 1.5\n"),
+                  {"simulation.plant_substeps", "1.5", "an integer in [1, 1000]"});
+  expect_contains(error_of("[simulation]\nplant_substeps = 0\n"), {"simulation.plant_substeps", "0", "[1, 1000]"});
+  expect_contains(error_of("[gains]\nxi = [0.4, 0.4, 0.4]\n"), {"gains.xi", "an array of 2 numbers"});
+  expect_contains(error_of("[gains]\nxi = 0.4\n"), {"gains.xi", "0.4", "an array of 2 numbers"});
+  expect_contains(error_of("[gains]\nalpha = [1.0]\n"), {"gains.alpha", "a number"});
+}
+
+TEST(ControllerToml, PlantMustGiveAPositiveDefiniteInertia) {
+  // p2 (p1 - p2) = 0.196 * 3.277 = 0.642: p3 = 0.9 makes det M < 0 at q2 = 0.
+  expect_contains(error_of("[plant]\np3 = 0.9\n"), {"plant.p3", "0.9", "p3^2 < p2 (p1 - p2)", "positive definite"});
+  expect_contains(error_of("[plant]\np2 = -0.1\n"), {"plant.p2", "-0.1", "> 0"});
+  expect_contains(error_of("[plant]\nfs2 = -1\n"), {"plant.fs2", "-1", ">= 0"});
+  EXPECT_NO_THROW((void)parse_config("[plant]\np3 = 0.8\n", "ok.toml"));
+}
+
+TEST(ControllerToml, SimulationRanges) {
+  expect_contains(error_of("[simulation]\nrate = -1000\n"), {"simulation.rate", "-1000", "(0, 1e6]"});
+  expect_contains(error_of("[simulation]\nduration = 0.0001\n"), {"simulation.duration", "1e-04", "[1, 1e9] ticks"});
+  expect_contains(error_of("[simulation]\nqdd_average_window = 0\n"), {"simulation.qdd_average_window", "> 0"});
+  expect_contains(error_of("[simulation]\nq0 = [0.1]\n"), {"simulation.q0", "[0.1]", "an array of 2 numbers"});
+}
+
+TEST(ControllerToml, UnreadableFileAndSyntaxErrorNameTheFile) {
+  try {
+    (void)firmware::load_config("/nonexistent/dir/config.toml");
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    expect_contains(e.what(), {"/nonexistent/dir/config.toml", "does not exist", "a readable file"});
+    EXPECT_EQ(e.file(), "/nonexistent/dir/config.toml");
+  }
+  expect_contains(error_of("[gains]\nalpha = = 3\n"), {"bad.toml", "line 2", "TOML"});
+}
+
+TEST(ControllerToml, ErrorCarriesItsParts) {
+  try {
+    (void)parse_config("[gains]\nk4 = -0.3\n", "x.toml");
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.file(), "x.toml");
+    EXPECT_EQ(e.key(), "gains.k4");
+    EXPECT_EQ(e.value(), "-0.3");
+    EXPECT_EQ(e.allowed(), "a finite number >= 0");
+    EXPECT_STREQ(e.what(), "x.toml: gains.k4 = -0.3; allowed: a finite number >= 0");
+  }
+}
+
+}  // namespace

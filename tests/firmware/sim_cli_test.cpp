@@ -1,0 +1,177 @@
+// The sslbpinn-sim command line: outputs, exact warm starts through weight files, bad input.
+#include <bit>
+#include <cstdint>
+#include <cstdlib>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "cli.hpp"
+#include "experiment.hpp"
+#include "report.hpp"
+#include "temp_dir.hpp"
+
+namespace {
+
+using namespace sslbpinn;
+using namespace sslbpinn::simapp;
+using sslbpinn::test::read_all;
+using sslbpinn::test::TempDir;
+
+struct Cli {
+  int code;
+  std::string out, err;
+};
+
+Cli cli(std::vector<std::string> args) {
+  args.insert(args.begin(), "sslbpinn-sim");
+  std::ostringstream out, err;
+  const int code = run_cli(args, out, err);
+  return {code, out.str(), err.str()};
+}
+
+void expect_bitwise_equal(const firmware::WeightSet& a, const firmware::WeightSet& b) {
+  for (const auto& [x, y] : {std::pair{&a.M, &b.M}, std::pair{&a.C, &b.C}, std::pair{&a.F, &b.F}}) {
+    ASSERT_EQ(x->size(), y->size());
+    for (std::size_t i = 0; i < x->size(); ++i)
+      ASSERT_EQ(std::bit_cast<std::uint64_t>((*x)[i]), std::bit_cast<std::uint64_t>((*y)[i])) << i;
+  }
+}
+
+const firmware::WeightCounts kCounts = weight_counts(false);
+
+TEST(SimCli, WeightsOutThenInReproducesTheRunBitForBit) {
+  TempDir dir;
+  const std::vector<std::string> common = {"--method", "sslbpinn", "--seeds", "3-3", "--duration", "0.5", "--quiet"};
+  const auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> a = common;
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  };
+  // A: seed 3's own draw. B: the same draw read from a file. Same noise (seed 3): the same run.
+  firmware::write_weights(dir / "w0.toml", initial_weights(3, 1.0, false));
+  const Cli a = cli(with({"--weights-out", (dir / "a.toml").string(), "--csv", (dir / "a.csv").string(),
+                          "--summary-json", (dir / "a.json").string()}));
+  ASSERT_EQ(a.code, 0) << a.err;
+  const Cli b = cli(with({"--weights-in", (dir / "w0.toml").string(), "--weights-out", (dir / "b.toml").string(),
+                          "--csv", (dir / "b.csv").string()}));
+  ASSERT_EQ(b.code, 0) << b.err;
+  EXPECT_EQ(read_all(dir / "a.csv"), read_all(dir / "b.csv"));
+  expect_bitwise_equal(firmware::read_weights(dir / "a.toml", kCounts), firmware::read_weights(dir / "b.toml", kCounts));
+
+  // The file holds exactly the final weights of the run.
+  firmware::RuntimeConfig cfg;
+  cfg.simulation.duration = 0.5;
+  RunRequest req;
+  req.seed = 3;
+  const RunResult ra = run_experiment(cfg, req);
+  expect_bitwise_equal(firmware::read_weights(dir / "a.toml", kCounts), ra.final_weights);
+  const nlohmann::json j = nlohmann::json::parse(read_all(dir / "a.json"));
+  EXPECT_EQ(j["sslbpinn"]["runs"][0]["rms_C"].get<double>(), ra.metrics[Rms::C]);
+
+  // Warm start from A's final weights: twice the same, and equal to the in-process continuation.
+  const Cli c = cli(with({"--weights-in", (dir / "a.toml").string(), "--weights-out", (dir / "c.toml").string()}));
+  const Cli d = cli(with({"--weights-in", (dir / "a.toml").string(), "--weights-out", (dir / "d.toml").string()}));
+  ASSERT_EQ(c.code, 0) << c.err;
+  ASSERT_EQ(d.code, 0) << d.err;
+  const firmware::WeightSet wc = firmware::read_weights(dir / "c.toml", kCounts);
+  expect_bitwise_equal(wc, firmware::read_weights(dir / "d.toml", kCounts));
+  req.initial = ra.final_weights;
+  expect_bitwise_equal(wc, run_experiment(cfg, req).final_weights);
+  EXPECT_NE(wc.C, ra.final_weights.C);
+}
+
+TEST(SimCli, SeveralRunsWriteOneFilePerRunAndASummary) {
+  TempDir dir;
+  const Cli r = cli({"--seeds", "0,2", "--duration", "0.3", "--rate", "500", "--csv", (dir / "t.csv").string(),
+                     "--weights-out", (dir / "w.toml").string(), "--summary-json", (dir / "s.json").string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* m : {"sslbpinn", "baseline"})
+    for (int s : {0, 2}) {
+      const std::string stem = std::string("_") + m + "_seed" + std::to_string(s);
+      const std::string csv = read_all(dir / ("t" + stem + ".csv"));
+      std::string header;
+      for (const std::string& c : trace_columns(false)) header += (header.empty() ? "" : ",") + c;
+      EXPECT_EQ(csv.substr(0, csv.find('\n')), header);
+      EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 151);  // header + 150 ticks
+      EXPECT_NO_THROW((void)firmware::read_weights(dir / ("w" + stem + ".toml"), kCounts));
+    }
+  const nlohmann::json j = nlohmann::json::parse(read_all(dir / "s.json"));
+  for (const char* m : {"sslbpinn", "baseline"}) {
+    ASSERT_EQ(j[m]["runs"].size(), 2u);
+    EXPECT_EQ(j[m]["runs"][1]["seed"], 2);
+    for (const char* k : {"rms_e", "rms_tau", "rms_ftilde", "rms_ftilde_avg", "rms_ftilde_des", "rms_M", "rms_C",
+                          "rms_F", "rms_Etilde", "rms_skew", "projection_hits", "max_theta_norm"}) {
+      EXPECT_TRUE(j[m]["runs"][0][k].is_number()) << m << " " << k;
+      EXPECT_TRUE(j[m]["mean"][k].is_number()) << m << " " << k;
+      EXPECT_TRUE(j[m]["sd"][k].is_number()) << m << " " << k;
+    }
+    const double rms_m = j[m]["runs"][0]["rms_M"].get<double>();
+    EXPECT_DOUBLE_EQ(j[m]["runs"][0]["per_entry"]["rms_M"].get<double>(), rms_m / 2.0);
+    const double mean_c = (j[m]["runs"][0]["rms_C"].get<double>() + j[m]["runs"][1]["rms_C"].get<double>()) / 2.0;
+    EXPECT_DOUBLE_EQ(j[m]["mean"]["rms_C"].get<double>(), mean_c);
+  }
+  const double b = j["baseline"]["mean"]["rms_F"], s = j["sslbpinn"]["mean"]["rms_F"];
+  EXPECT_DOUBLE_EQ(j["improvement_percent"]["rms_F"].get<double>(), (b - s) / b * 100.0);
+  EXPECT_EQ(j["settings"]["simulation"]["rate"], 500.0);
+  EXPECT_EQ(j["paper"]["baseline"]["rms_C"], 6.469);
+  EXPECT_NE(r.out.find("paper (1 draw)"), std::string::npos);
+  EXPECT_NE(r.out.find("|C - Phi_C|_F"), std::string::npos);
+  EXPECT_NE(r.err.find("[4/4]"), std::string::npos);  // progress
+}
+
+TEST(SimCli, PresetRemovesCoulombFrictionAndPrintsPerEntry) {
+  TempDir dir;
+  const Cli r = cli({"--preset", "paper-levels", "--seeds", "1", "--duration", "0.2", "--quiet", "--no-noise",
+                     "--summary-json", (dir / "s.json").string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(read_all(dir / "s.json"));
+  EXPECT_EQ(j["settings"]["plant"]["fs1"], 0.0);
+  EXPECT_EQ(j["settings"]["plant"]["fs2"], 0.0);
+  EXPECT_EQ(j["settings"]["plant"]["fd1"], 5.3);
+  EXPECT_TRUE(j["settings"]["simulation"]["snr_db"].is_null());
+  EXPECT_NE(r.out.find("per entry"), std::string::npos);
+  EXPECT_NE(r.out.find("without Coulomb"), std::string::npos);
+}
+
+TEST(SimCli, BadInputStopsWithCodeTwoAndSaysWhy) {
+  TempDir dir;
+  const auto expect_bad = [](std::vector<std::string> args, std::initializer_list<const char*> parts) {
+    const Cli r = cli(std::move(args));
+    EXPECT_EQ(r.code, kExitBadInput) << r.err;
+    for (const char* p : parts) EXPECT_NE(r.err.find(p), std::string::npos) << "'" << p << "' not in: " << r.err;
+  };
+  expect_bad({"--seeds", "3-1"}, {"--seeds \"3-1\"", "allowed"});
+  expect_bad({"--method", "best"}, {"--method", "best"});
+  expect_bad({"--duration", "-1"}, {"--duration", "-1", "> 0"});
+  expect_bad({"--rate", "nan"}, {"--rate"});
+  expect_bad({"--snr-db", "60", "--no-noise"}, {"--no-noise"});
+  expect_bad({"--frobnicate"}, {"frobnicate"});
+  expect_bad({"--config", "/nonexistent/c.toml"}, {"/nonexistent/c.toml", "does not exist"});
+  const std::string cfg = dir.write("c.toml", "[gains]\nk2 = -0.5\n").string();
+  expect_bad({"--config", cfg}, {cfg.c_str(), "gains.k2", "-0.5", ">= 0"});
+  const std::string w = dir.write("w.toml", "[weights]\nM = [1.0]\nC = [1.0]\nF = [1.0]\n").string();
+  expect_bad({"--weights-in", w}, {w.c_str(), "weights.M", "1 values", "exactly 165"});
+  expect_bad({"--csv", "/nonexistent/dir/t.csv"}, {"--csv", "/nonexistent/dir"});
+  ::setenv("SSLBPINN_PYTHON", "/nonexistent/python3", 1);
+  expect_bad({"--plots", (dir / "p").string()}, {"/nonexistent/python3", "matplotlib"});
+  ::unsetenv("SSLBPINN_PYTHON");
+}
+
+TEST(SimCli, PlotsArePngFiles) {
+  if (std::system("/usr/bin/python3 -c 'import matplotlib, numpy' 2>/dev/null") != 0)
+    GTEST_SKIP() << "no /usr/bin/python3 with matplotlib";
+  TempDir dir;
+  const Cli r = cli({"--seeds", "2", "--duration", "1", "--quiet", "--plots", (dir / "plots").string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"tracking_error.png", "approximation_errors.png", "ftilde.png", "etilde.png"}) {
+    const std::string png = read_all(dir / "plots" / f);
+    ASSERT_GT(png.size(), 1000u) << f;
+    EXPECT_EQ(png.substr(1, 3), "PNG") << f;
+  }
+  EXPECT_GT(read_all(dir / "plots" / "plot_data.csv").size(), 1000u);
+}
+
+}  // namespace

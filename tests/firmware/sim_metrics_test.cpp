@@ -1,0 +1,125 @@
+// sslbpinn-sim's small pieces: seed lists, RMS and per-entry RMS, the trailing qdd mean,
+// across-seed statistics, and output naming.
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "metrics.hpp"
+#include "report.hpp"
+#include "seeds.hpp"
+
+namespace {
+
+using namespace sslbpinn::simapp;
+using Seeds = std::vector<std::uint64_t>;
+
+TEST(Seeds, CountRangeAndList) {
+  EXPECT_EQ(parse_seeds("5"), (Seeds{0, 1, 2, 3, 4}));
+  EXPECT_EQ(parse_seeds("1"), (Seeds{0}));
+  EXPECT_EQ(parse_seeds("0-9"), (Seeds{0, 1, 2, 3, 4, 5, 6, 7, 8, 9}));
+  EXPECT_EQ(parse_seeds("5-5"), (Seeds{5}));
+  EXPECT_EQ(parse_seeds("1,4,7"), (Seeds{1, 4, 7}));
+  EXPECT_EQ(parse_seeds("0,3,7-9"), (Seeds{0, 3, 7, 8, 9}));
+  EXPECT_EQ(parse_seeds("9,2"), (Seeds{9, 2}));
+  EXPECT_EQ(parse_seeds("18446744073709551615-18446744073709551615"), (Seeds{18446744073709551615ULL}));
+}
+
+TEST(Seeds, BadInputSaysWhatIsAllowed) {
+  for (const char* bad : {"", "0", "abc", "3-1", "1,,2", "1,", ",1", "-1", "1-", "1-2-3", "2.5", "1, 2", "1,1",
+                          "0-3,2", "100001", "99999999999999999999"}) {
+    try {
+      (void)parse_seeds(bad);
+      ADD_FAILURE() << "accepted \"" << bad << "\"";
+    } catch (const std::invalid_argument& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(std::string("--seeds \"") + bad + "\""), std::string::npos) << m;
+      EXPECT_NE(m.find("allowed: a count N"), std::string::npos) << m;
+    }
+  }
+}
+
+TEST(Seeds, FormatCompactsRuns) {
+  EXPECT_EQ(format_seeds({0, 1, 2, 3}), "0-3");
+  EXPECT_EQ(format_seeds({1, 4, 7}), "1,4,7");
+  EXPECT_EQ(format_seeds({0, 3, 7, 8, 9}), "0,3,7-9");
+}
+
+TEST(Metrics, RmsOfHandComputableNorms) {
+  RmsAccumulator acc;
+  RmsValues a{}, b{};
+  a.fill(3.0);
+  b.fill(4.0);
+  b[static_cast<std::size_t>(Rms::C)] = 0.0;
+  acc.add(a);
+  acc.add(b);
+  const RmsValues r = acc.rms();
+  EXPECT_DOUBLE_EQ(r[0], std::sqrt(12.5));  // sqrt((9 + 16) / 2)
+  EXPECT_DOUBLE_EQ(r[static_cast<std::size_t>(Rms::C)], std::sqrt(4.5));
+  EXPECT_EQ(acc.count(), 2);
+  EXPECT_TRUE(std::isnan(RmsAccumulator{}.rms()[0]));
+}
+
+TEST(Metrics, PerEntryIsRmsOverAllEntries) {
+  // e = [3, 4] and [0, 0]: RMS of the norm sqrt(25 / 2); RMS over the 4 entries sqrt(25 / 4).
+  RmsAccumulator acc;
+  RmsValues n{};
+  n[static_cast<std::size_t>(Rms::e)] = 5.0;
+  n[static_cast<std::size_t>(Rms::M)] = 2.0;  // M - Phi_M = [[1, 1], [1, 1]]
+  n[static_cast<std::size_t>(Rms::Etilde)] = 0.5;
+  acc.add(n);
+  acc.add(RmsValues{});
+  Metrics m;
+  m.rms = acc.rms();
+  EXPECT_DOUBLE_EQ(m[Rms::e], std::sqrt(12.5));
+  EXPECT_DOUBLE_EQ(m.per_entry(Rms::e), 2.5);
+  EXPECT_DOUBLE_EQ(m.per_entry(Rms::M), std::sqrt(4.0 / 2.0) / 2.0);  // sqrt(mean of 4 ones and 4 zeros)
+  EXPECT_DOUBLE_EQ(m.per_entry(Rms::Etilde), m[Rms::Etilde]);          // a scalar
+  EXPECT_EQ(info(Rms::C).entries, 4);
+  EXPECT_EQ(info(Rms::F).entries, 2);
+}
+
+TEST(Metrics, TrailingMeanOverTheWindow) {
+  TrailingMean w(3, 2);
+  const double x1[] = {1.0, 10.0}, x2[] = {2.0, 20.0}, x3[] = {3.0, 30.0}, x4[] = {10.0, 0.0};
+  EXPECT_EQ(w.push(x1), (std::vector<double>{1.0, 10.0}));
+  EXPECT_EQ(w.push(x2), (std::vector<double>{1.5, 15.0}));
+  EXPECT_EQ(w.push(x3), (std::vector<double>{2.0, 20.0}));
+  EXPECT_EQ(w.push(x4), (std::vector<double>{5.0, 50.0 / 3.0}));  // {2, 3, 10}, {20, 30, 0}
+  for (int i = 0; i < 1000; ++i) (void)w.push(x3);
+  EXPECT_EQ(w.push(x3), (std::vector<double>{3.0, 30.0}));
+  EXPECT_THROW(TrailingMean(0, 2), std::invalid_argument);
+}
+
+TEST(Metrics, StatsAndImprovement) {
+  const Stats s = stats({1.0, 2.0, 3.0, 4.0});
+  EXPECT_DOUBLE_EQ(s.mean, 2.5);
+  EXPECT_DOUBLE_EQ(s.sd, std::sqrt(5.0 / 3.0));  // sample sd
+  EXPECT_EQ(s.n, 4u);
+  EXPECT_TRUE(std::isnan(stats({2.0}).sd));
+  EXPECT_EQ(stats({2.0}).mean, 2.0);
+  EXPECT_DOUBLE_EQ(improvement_percent(6.469, 5.060), (6.469 - 5.060) / 6.469 * 100.0);
+  EXPECT_DOUBLE_EQ(improvement_percent(4.0, 3.0), 25.0);
+  EXPECT_DOUBLE_EQ(improvement_percent(4.0, 5.0), -25.0);
+}
+
+TEST(Report, RunFileNames) {
+  using sslbpinn::core::Method;
+  EXPECT_EQ(run_path("out/trace.csv", Method::baseline, 3, false), std::filesystem::path("out/trace_baseline_seed3.csv"));
+  EXPECT_EQ(run_path("w.toml", Method::sslbpinn, 0, false), std::filesystem::path("w_sslbpinn_seed0.toml"));
+  EXPECT_EQ(run_path("out/w.toml", Method::sslbpinn, 0, true), std::filesystem::path("out/w.toml"));
+}
+
+TEST(Report, CsvColumnsUseTheSummaryNames) {
+  const auto c = trace_columns(false);
+  const std::vector<std::string> head = {"t", "q1", "q2", "qd1", "qd2", "q_d1", "q_d2", "e1", "e2", "r1", "r2",
+                                         "tau1", "tau2", "theta_M", "theta_C", "theta_F"};
+  ASSERT_EQ(c.size(), head.size() + kRmsCount);
+  for (std::size_t i = 0; i < head.size(); ++i) EXPECT_EQ(c[i], head[i]);
+  const std::vector<std::string> tail = {"e", "tau", "ftilde", "ftilde_avg", "ftilde_des", "M", "C", "F", "Etilde", "skew"};
+  for (std::size_t i = 0; i < tail.size(); ++i) EXPECT_EQ(c[head.size() + i], tail[i]);
+  EXPECT_EQ(trace_columns(true)[16], "theta_G");
+}
+
+}  // namespace

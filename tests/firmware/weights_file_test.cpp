@@ -1,0 +1,146 @@
+// Weight files: exact round trip, and errors naming the file, key, value and expected count.
+#include "sslbpinn/firmware/weights_file.hpp"
+
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <random>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "temp_dir.hpp"
+
+namespace {
+
+using namespace sslbpinn;
+using firmware::ConfigError;
+using firmware::WeightCounts;
+using firmware::WeightSet;
+
+const WeightCounts kCounts{165, 179, 149, 0};
+
+std::vector<double> random_values(std::size_t n, std::mt19937_64& rng) {
+  // Random bit patterns of finite doubles over the whole exponent range, plus awkward values.
+  std::vector<double> v(n);
+  for (double& x : v) {
+    do {
+      x = std::bit_cast<double>(rng());
+    } while (!std::isfinite(x));
+  }
+  const double special[] = {0.0, -0.0, 1.0, -1.0, 0.1, 1e300, 5e-324, std::numeric_limits<double>::max(),
+                            std::numeric_limits<double>::min(), -2.2250738585072009e-308, 1.0 / 3.0, 123456789.0};
+  for (std::size_t i = 0; i < std::size(special) && i < n; ++i) v[i] = special[i];
+  return v;
+}
+
+void expect_bitwise_equal(const std::vector<double>& a, const std::vector<double>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i)
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(a[i]), std::bit_cast<std::uint64_t>(b[i])) << "index " << i << ": " << a[i];
+}
+
+std::string error_of(const std::string& text, const WeightCounts& counts = kCounts) {
+  try {
+    (void)firmware::parse_weights(text, "w.toml", counts);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no error for:\n" << text.substr(0, 200);
+  return {};
+}
+
+void expect_contains(const std::string& msg, std::initializer_list<const char*> parts) {
+  for (const char* p : parts) EXPECT_NE(msg.find(p), std::string::npos) << "'" << p << "' not in: " << msg;
+}
+
+std::string array(const char* name, std::size_t n, double v = 0.5) {
+  std::string s = std::string(name) + " = [";
+  for (std::size_t i = 0; i < n; ++i) s += (i ? ", " : "") + std::to_string(v);
+  return s + "]\n";
+}
+
+TEST(WeightsFile, RoundTripIsBitwiseExact) {
+  sslbpinn::test::TempDir dir;
+  std::mt19937_64 rng(42);
+  for (int rep = 0; rep < 20; ++rep) {
+    WeightSet w{random_values(165, rng), random_values(179, rng), random_values(149, rng), {}};
+    const auto file = dir / "w.toml";
+    firmware::write_weights(file, w, "test weights\nsecond line");
+    const WeightSet r = firmware::read_weights(file, kCounts);
+    expect_bitwise_equal(w.M, r.M);
+    expect_bitwise_equal(w.C, r.C);
+    expect_bitwise_equal(w.F, r.F);
+    EXPECT_TRUE(r.G.empty());
+  }
+}
+
+TEST(WeightsFile, GravityNetworkArrayRoundTrips) {
+  std::mt19937_64 rng(7);
+  WeightSet w{random_values(165, rng), random_values(179, rng), random_values(149, rng), random_values(149, rng)};
+  const std::string text = firmware::format_weights(w);
+  const WeightSet r = firmware::parse_weights(text, "g.toml", {165, 179, 149, 149});
+  expect_bitwise_equal(w.G, r.G);
+  expect_contains(error_of(text), {"w.toml", "weights.G", "options.gravity_net"});
+}
+
+TEST(WeightsFile, TextIsCommentedTomlWithFloats) {
+  const WeightSet w{{1.0, -0.0, 0.25}, {2.0}, {1e-300}, {}};
+  const std::string t = firmware::format_weights(w, "from seed 3");
+  EXPECT_EQ(t.rfind("# from seed 3\n", 0), 0u);
+  expect_contains(t, {"[weights]", "M = [", "1.0,", "-0.0,", "0.25,", "2.0,", "e-300,"});
+  const WeightSet r = firmware::parse_weights(t, "t.toml", {3, 1, 1, 0});
+  expect_bitwise_equal(w.M, r.M);
+}
+
+TEST(WeightsFile, WrongLengthNamesTheExpectedCount) {
+  const std::string m = error_of("[weights]\n" + array("M", 164) + array("C", 179) + array("F", 149));
+  expect_contains(m, {"w.toml", "weights.M", "164 values", "exactly 165"});
+  expect_contains(error_of("[weights]\n" + array("M", 165) + array("C", 179) + array("F", 150)),
+                  {"weights.F", "150 values", "exactly 149"});
+}
+
+TEST(WeightsFile, MissingTableOrArrayIsNamed) {
+  expect_contains(error_of("# nothing\n"), {"w.toml", "weights", "missing", "[weights]"});
+  expect_contains(error_of("[weights]\n" + array("M", 165) + array("F", 149)), {"weights.C", "missing", "exactly 179"});
+  expect_contains(error_of("[weight]\n" + array("M", 165)), {"weight", "only the table [weights]"});
+  expect_contains(error_of("[weights]\n" + array("M", 165) + array("C", 179) + array("F", 149) + array("X", 2)),
+                  {"weights.X", "the arrays M, C, F"});
+}
+
+TEST(WeightsFile, BadValuesAreNamedByIndex) {
+  std::string m = "M = [";
+  for (int i = 0; i < 165; ++i) m += (i ? ", " : "") + std::string(i == 7 ? "\"x\"" : "0.1");
+  m += "]\n";
+  expect_contains(error_of("[weights]\n" + m + array("C", 179) + array("F", 149)), {"weights.M[7]", "x", "a finite number"});
+  std::string c = "C = [nan";
+  for (int i = 1; i < 179; ++i) c += ", 0.1";
+  c += "]\n";
+  expect_contains(error_of("[weights]\n" + array("M", 165) + c + array("F", 149)), {"weights.C[0]", "nan", "finite"});
+  expect_contains(error_of("[weights]\nM = 3\n" + array("C", 179) + array("F", 149)), {"weights.M", "3", "exactly 165"});
+}
+
+TEST(WeightsFile, UnreadableFileIsNamed) {
+  try {
+    (void)firmware::read_weights("/nonexistent/w.toml", kCounts);
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    expect_contains(e.what(), {"/nonexistent/w.toml", "does not exist", "a readable file"});
+  }
+  sslbpinn::test::TempDir dir;
+  try {
+    (void)firmware::read_weights(dir.path(), kCounts);
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    expect_contains(e.what(), {dir.path().string().c_str(), "is a directory"});
+  }
+  try {
+    firmware::write_weights("/nonexistent/dir/w.toml", WeightSet{});
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    expect_contains(e.what(), {"/nonexistent/dir/w.toml", "cannot be opened for writing"});
+  }
+}
+
+}  // namespace
