@@ -199,11 +199,23 @@ class Controller {
     Diagnostics& D = diag_;
     switch (cfg_.algebraic_loop) {
       case AlgebraicLoop::previous_tick: {
-        NetM::tangent(w_.M, cache_M_, m.qd, &rates_.M, tangent_M_);
-        NetM::fused_adaptation_product(w_.M, &rates_.M, cache_M_, tangent_M_, -u_M, w, next_.M);
+        if (cfg_.monitor_loop_gain) {
+          // The sweep is linear in the tangent: split it into the input part (already computed
+          // for Ehat) and the weight part, whose product H_w thetadot also gives the loop gain.
+          const typename NetM::Input zero_x = NetM::Input::Zero();
+          NetM::tangent(w_.M, cache_M_, zero_x, &rates_.M, tangent_H_);
+          NetM::fused_adaptation_product(w_.M, nullptr, cache_M_, tangent_Mx_, -u_M, w, next_.M);
+          NetM::fused_adaptation_product(w_.M, &rates_.M, cache_M_, tangent_H_, VecNN::Zero(), w, hv_);
+          next_.M += hv_;
+          const double nv = rates_.M.norm();
+          D.loop_gain = nv > 0.0 ? gm * hv_.norm() / nv : 0.0;
+          if (D.loop_gain >= 1.0) ++counters_.loop_not_contracting;
+        } else {
+          NetM::tangent(w_.M, cache_M_, m.qd, &rates_.M, tangent_M_);
+          NetM::fused_adaptation_product(w_.M, &rates_.M, cache_M_, tangent_M_, -u_M, w, next_.M);
+          D.loop_gain = 0.0;
+        }
         next_.M *= gm;
-        D.loop_gain = cfg_.monitor_loop_gain ? loop_gain(w, rates_.M) : 0.0;
-        if (D.loop_gain >= 1.0) ++counters_.loop_not_contracting;
         break;
       }
       case AlgebraicLoop::fixed_point: {
@@ -254,16 +266,6 @@ class Controller {
         break;
       }
     }
-  }
-
-  // Gamma_M |H_w v| / |v|: the gain of the map the previous-tick scheme iterates once.
-  double loop_gain(const VecNN& w, const ThetaM& v) noexcept {
-    const double nv = v.norm();
-    if (nv == 0.0) return 0.0;
-    const typename NetM::Input zero_x = NetM::Input::Zero();
-    NetM::tangent(w_.M, cache_M_, zero_x, &v, tangent_H_);
-    NetM::fused_adaptation_product(w_.M, &v, cache_M_, tangent_H_, VecNN::Zero(), w, hv_);
-    return cfg_.gains.gamma_M * hv_.norm() / nv;
   }
 
   double regressor_norm(const VecN& a) const noexcept {
