@@ -112,6 +112,16 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
   app.add_option("--jobs", jobs, "worker threads (default: all cores)")->check(CLI::Range(1u, 1024u))->capture_default_str();
   app.add_flag("--quiet", quiet, "no progress on stderr");
 
+  app.footer(
+      "Precedence: built-in defaults < --config < --preset < flags (see firmware/config/paper.toml).\n"
+      "Initial weights: U(-1, 1) from std::mt19937_64(seed), drawn in the order M, C, F, G, the same for\n"
+      "both methods; the noise uses a separate stream (splitmix64 of the seed). With --weights-in every\n"
+      "run starts from the file and the seed drives only the noise.\n"
+      "--csv columns: t, q1, q2, qd1, qd2, q_d1, q_d2, e1, e2, r1, r2, tau1, tau2, theta_M, theta_C, theta_F,\n"
+      "then e, tau, ftilde, ftilde_avg, ftilde_des, M, C, F (norms), Etilde, skew (signed); the summary's\n"
+      "rms_<name> is the RMS of column <name>. One run: exactly FILE; several: <stem>_<method>_seed<k><ext>.\n"
+      "Exit codes: 0 success, 1 a run or an output failed, 2 bad input.");
+
   std::vector<const char*> argv;
   for (const std::string& a : args) argv.push_back(a.c_str());
   try {
@@ -205,8 +215,9 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
   std::size_t done = 0;
   const bool tty = isatty(STDERR_FILENO) != 0;
   const auto start = std::chrono::steady_clock::now();
-  const std::string provenance_base = "sslbpinn-sim final weights: " + std::to_string(summary.config.simulation.duration) +
-                                      " s at " + std::to_string(summary.config.simulation.rate) + " Hz, preset " + preset;
+  const std::string provenance_base = "sslbpinn-sim final weights: " +
+                                      firmware::format_double(summary.config.simulation.duration) + " s at " +
+                                      firmware::format_double(summary.config.simulation.rate) + " Hz, preset " + preset;
 
   const auto worker = [&] {
     while (!failed) {

@@ -4,8 +4,9 @@
 Usage: plot_results.py PLOT_DATA_CSV OUT_DIR [--preset NAME]
 
 PLOT_DATA_CSV is what `sslbpinn-sim --plots DIR` writes (DIR/plot_data.csv): one row per
-(method, seed, 10 ms block) with the block means of the per-tick norms. The lines show the first
-seed in the file; the shaded band is the range over all seeds.
+(method, seed, 10 ms block) with the block means of the per-tick norms. The time plots show one
+run per method (the first seed), as the paper does; improvement_over_seeds.png shows the
+difference baseline - SS-LbPINN over all seeds (mean and +- 1 sd).
 """
 import argparse
 import csv
@@ -40,31 +41,38 @@ def load(path):
     return data
 
 
-def series(data, method, column):
-    """(t, first-seed values, lower band, upper band) for one method; None if absent."""
-    seeds = sorted(s for m, s in data if m == method)
-    if not seeds:
-        return None
-    t = data[(method, seeds[0])]["t"]
-    stack = np.vstack([data[(method, s)][column] for s in seeds])
-    return t, data[(method, seeds[0])][column], stack.min(axis=0), stack.max(axis=0), seeds
+def seeds_of(data, method):
+    return sorted(s for m, s in data if m == method)
+
+
+def first_seed(data):
+    return min(s for _, s in data)
 
 
 def panel(ax, data, column, ylabel, title, log=False, note_shadow=False):
+    seed = first_seed(data)
+    top = []
     for method in ORDER:
-        s = series(data, method, column)
-        if s is None:
+        if (method, seed) not in data:
             continue
-        t, first, lo, hi, seeds = s
+        run = data[(method, seed)]
         st = dict(STYLE[method])
         label = st.pop("label")
         if note_shadow and method == "baseline":
             label += ", shadow filter (not fed back)"
-        if len(seeds) > 1:
-            ax.fill_between(t, lo, hi, color=st["color"], alpha=0.15, lw=0)
-        ax.plot(t, first, label=f"{label}, seed {seeds[0]}", **st)
+        ax.plot(run["t"], run[column], label=label, **st)
+        top.append(np.percentile(run[column], 99.5))
     if log:
         ax.set_yscale("log")
+    elif top:
+        # The first second's transient would flatten the rest: clip it (noted in the title).
+        full = max(np.max(data[(m, seed)][column]) for m in ORDER if (m, seed) in data)
+        lim = 1.15 * max(top)
+        if full > 1.5 * lim:
+            ax.set_ylim(0, lim)
+            title += f"  (initial transient up to {full:.3g} clipped)"
+        else:
+            ax.set_ylim(0, 1.05 * full)
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=10, loc="left")
     ax.grid(True, which="major", alpha=0.3)
@@ -73,13 +81,7 @@ def panel(ax, data, column, ylabel, title, log=False, note_shadow=False):
 
 def finish(fig, axes, path, suptitle, nseeds):
     axes[-1].set_xlabel("time t [s]")
-    handles, labels = axes[0].get_legend_handles_labels()
-    if nseeds > 1:
-        from matplotlib.patches import Patch
-
-        handles.append(Patch(color="0.6", alpha=0.3))
-        labels.append(f"range over {nseeds} seeds")
-    axes[0].legend(handles, labels, loc="upper right", fontsize=8, framealpha=0.9)
+    axes[0].legend(loc="upper right", fontsize=8, framealpha=0.9)
     fig.suptitle(suptitle, fontsize=11)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
@@ -98,7 +100,7 @@ def main():
     os.makedirs(a.out_dir, exist_ok=True)
     nseeds = len({s for _, s in data})
     plant = "plant without Coulomb friction" if a.preset == "paper-levels" else "plant as stated"
-    sub = f"({plant}; 10 ms block means)"
+    sub = f"(seed {first_seed(data)}, {plant}; 10 ms block means)"
 
     fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     panel(axes[0], data, "e", "|e| [rad]", "Tracking error |q - q_d|", log=True)
@@ -126,6 +128,38 @@ def main():
     panel(axes[1], data, "skew", "|residual| [kg m^2/s]",
           "Skew residual (xi^T kron xi^T)((dPhi_M/dx) qd - 2 Phi_C), zero for a skew-consistent model", log=True)
     finish(fig, axes, os.path.join(a.out_dir, "etilde.png"), f"Prediction error {sub}", nseeds)
+
+    paired = [s for s in seeds_of(data, "sslbpinn") if ("baseline", s) in data]
+    if len(paired) > 1:
+        improvement_over_seeds(data, paired, os.path.join(a.out_dir, "improvement_over_seeds.png"), plant)
+
+
+def improvement_over_seeds(data, seeds, path, plant):
+    """Mean +- sd over seeds of baseline - SS-LbPINN: above zero, SS-LbPINN has the smaller error."""
+    rows = [("M", "|M - Phi_M|_F [kg m^2]"), ("C", "|C - Phi_C|_F [kg m^2/s]"), ("F", "|F - Phi_F| [N m]"),
+            ("ftilde_avg", "|f~| (qdd 10 ms avg) [N m]")]
+    fig, axes = plt.subplots(len(rows), 1, figsize=(9, 9.5), sharex=True)
+    t = data[("sslbpinn", seeds[0])]["t"]
+    for ax, (col, label) in zip(axes, rows):
+        d = np.vstack([data[("baseline", s)][col] - data[("sslbpinn", s)][col] for s in seeds])
+        mean, sd = d.mean(axis=0), d.std(axis=0, ddof=1)
+        ax.fill_between(t, mean - sd, mean + sd, color="#2ca02c", alpha=0.25, lw=0, label="+- 1 sd over seeds")
+        ax.plot(t, mean, color="#2ca02c", lw=1.0, label="mean over seeds")
+        ax.axhline(0.0, color="k", lw=0.7)
+        lim = np.percentile(np.abs(np.concatenate([mean - sd, mean + sd])[len(t) // 50:]), 99.5) * 1.2
+        if lim > 0:
+            ax.set_ylim(-lim, lim)
+        ax.set_ylabel("baseline - SS-LbPINN")
+        ax.set_title(f"{label}: baseline minus SS-LbPINN (> 0: SS-LbPINN smaller)", fontsize=10, loc="left")
+        ax.grid(True, alpha=0.3)
+        ax.margins(x=0)
+    axes[-1].set_xlabel("time t [s]")
+    axes[0].legend(loc="upper right", fontsize=8, framealpha=0.9)
+    fig.suptitle(f"Improvement of SS-LbPINN over the baseline, {len(seeds)} seeds ({plant}; 10 ms block means)",
+                 fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

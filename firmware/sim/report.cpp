@@ -257,11 +257,11 @@ void write_plot_csv(const std::filesystem::path& file, const std::vector<RunResu
       std::snprintf(buf, sizeof buf, ",%.6g", p.t);
       out << buf;
       for (double v : p.norms) {
-        std::snprintf(buf, sizeof buf, ",%.7g", v);
+        std::snprintf(buf, sizeof buf, ",%.6g", v);
         out << buf;
       }
       for (double v : p.theta) {
-        std::snprintf(buf, sizeof buf, ",%.7g", v);
+        std::snprintf(buf, sizeof buf, ",%.6g", v);
         out << buf;
       }
       out << '\n';
