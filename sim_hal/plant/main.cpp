@@ -1,0 +1,158 @@
+// sslbpinn-plant: the simulated two-link arm on a CAN interface, as two MIT motors or ODrive axes.
+//   sslbpinn-plant --bus can:vcan0 [--protocol mit|odrive] [--lockstep] [--t-max 60] ...
+// Runs until SIGINT/SIGTERM (or --duration), then prints a key=value summary.
+#include <poll.h>
+#include <signal.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "sslbpinn/hal/clock.hpp"
+#include "sslbpinn/hal/odrive_codec.hpp"
+#include "sslbpinn/hal/socketcan_bus.hpp"
+#include "sslbpinn/sim_hal/can_plant.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int /*sig*/) { g_stop.store(true); }
+
+std::vector<double> parse_list(const std::string& s) {
+  std::vector<double> v;
+  std::size_t pos = 0;
+  while (pos <= s.size()) {
+    const std::size_t comma = std::min(s.find(',', pos), s.size());
+    v.push_back(std::stod(s.substr(pos, comma - pos)));
+    pos = comma + 1;
+  }
+  return v;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"sslbpinn-plant: the simulated two-link arm behind CAN motor drives"};
+  std::string bus_spec, protocol = "mit", motor_ids = "1,2", limits_name = "ak80-9", q0_text = "0.4,-0.3";
+  std::string summary_path;
+  unsigned host_id = 0;
+  double t_max = 0.0, rate = 1000.0, duration = 0.0, snr_db = 40.0, stop_after = -1.0, error_at = -1.0;
+  bool lockstep = false, no_noise = false, dlc8 = false;
+  std::uint64_t seed = 0;
+  std::uint32_t drop_every = 0, watchdog_ms = 25;
+  std::int64_t delay_us = 0;
+  app.add_option("--bus", bus_spec, "can:IFACE, e.g. can:vcan0")->required();
+  app.add_option("--protocol", protocol, "mit (default) or odrive")->check(CLI::IsMember({"mit", "odrive"}));
+  app.add_option("--motor-ids", motor_ids, "MIT motor ids / ODrive node ids of joints 1,2 (default 1,2)");
+  app.add_option("--host-id", host_id, "MIT host (master) id the replies go to (default 0)");
+  app.add_option("--limits", limits_name, "MIT range preset: ak80-9 (T +-18) or ak70-10 (T +-25)")
+      ->check(CLI::IsMember({"ak80-9", "ak70-10"}));
+  app.add_option("--t-max", t_max,
+                 "custom torque range +-T [N m] replacing the preset's (the paper's arm needs about 50 on "
+                 "joint 1 at start; the host must use the same range)");
+  app.add_flag("--reply-dlc8", dlc8, "MIT replies with DLC 8 (CubeMars) instead of 6");
+  app.add_flag("--lockstep", lockstep, "advance the plant one period per command round, then reply");
+  app.add_option("--rate", rate, "control rate [Hz] (default 1000)");
+  app.add_option("--duration", duration, "stop after this many seconds of wall time (default: until SIGTERM)");
+  app.add_option("--snr-db", snr_db, "measurement noise SNR [dB] on q and qd (default 40)");
+  app.add_flag("--no-noise", no_noise, "no measurement noise");
+  app.add_option("--seed", seed, "noise seed (default 0)");
+  app.add_option("--q0", q0_text, "initial joint angles [rad] (default 0.4,-0.3)");
+  app.add_option("--drop-every", drop_every, "fault: drop every Nth reply");
+  app.add_option("--delay-us", delay_us, "fault: delay every outgoing frame");
+  app.add_option("--stop-after-s", stop_after, "fault: stop sending at this plant time [s]");
+  app.add_option("--error-frame-at-s", error_at, "fault: send a bus-off error frame at this plant time [s]");
+  app.add_option("--watchdog-ms", watchdog_ms, "drive watchdog [ms] (default 25, 0 = off)");
+  app.add_option("--summary", summary_path, "also write the exit summary to this file");
+  CLI11_PARSE(app, argc, argv);
+
+  if (bus_spec.rfind("can:", 0) != 0 || bus_spec.size() <= 4) {
+    std::fprintf(stderr, "sslbpinn-plant: --bus '%s': expected can:IFACE (e.g. can:vcan0)\n", bus_spec.c_str());
+    return 2;
+  }
+  const std::string iface = bus_spec.substr(4);
+
+  sslbpinn::sim::CanPlantConfig cfg;
+  try {
+    cfg.protocol = protocol == "odrive" ? sslbpinn::hal::MotorProtocol::odrive : sslbpinn::hal::MotorProtocol::mit;
+    const std::vector<double> ids = parse_list(motor_ids);
+    const std::vector<double> q0 = parse_list(q0_text);
+    if (ids.size() != 2 || q0.size() != 2) throw std::invalid_argument("need two values");
+    cfg.motor_ids = {static_cast<std::uint32_t>(ids[0]), static_cast<std::uint32_t>(ids[1])};
+    cfg.q0 = sslbpinn::core::Vec<2>(q0[0], q0[1]);
+  } catch (const std::exception&) {
+    std::fprintf(stderr, "sslbpinn-plant: --motor-ids and --q0 take two comma-separated numbers\n");
+    return 2;
+  }
+  cfg.host_id = host_id;
+  cfg.limits = limits_name == "ak70-10" ? sslbpinn::hal::kAk70_10Limits : sslbpinn::hal::kAk80_9Limits;
+  if (t_max > 0.0) {
+    cfg.limits.t_min = -t_max;
+    cfg.limits.t_max = t_max;
+  }
+  cfg.mit_reply_dlc8 = dlc8;
+  cfg.lockstep = lockstep;
+  cfg.rate_hz = rate;
+  if (!no_noise) cfg.snr_db = snr_db;
+  cfg.seed = seed;
+  cfg.watchdog_ms = watchdog_ms;
+  cfg.drop_every = drop_every;
+  cfg.delay_ns = delay_us * 1000;
+  cfg.stop_after_s = stop_after;
+  cfg.error_frame_at_s = error_at;
+  if (const std::string e = sslbpinn::sim::validate(cfg); !e.empty()) {
+    std::fprintf(stderr, "sslbpinn-plant: %s\n", e.c_str());
+    return 2;
+  }
+
+  // Receive only what the host sends to these drives.
+  std::vector<canid_t> expected;
+  namespace od = sslbpinn::hal::odrive;
+  for (const std::uint32_t id : cfg.motor_ids) {
+    if (cfg.protocol == sslbpinn::hal::MotorProtocol::mit) {
+      expected.push_back(id);
+    } else {
+      for (const std::uint32_t cmd : {od::kEstop, od::kSetAxisState, od::kSetControllerMode, od::kSetInputTorque,
+                                      od::kClearErrors})
+        expected.push_back(od::make_id(id, cmd));
+      expected.push_back(od::make_id(id, od::kGetEncoderEstimates) | CAN_RTR_FLAG);
+    }
+  }
+  auto bus = sslbpinn::hal::SocketCanBus::open(iface, expected, {.allow_fd = false});
+  if (!bus) {
+    std::fprintf(stderr,
+                 "sslbpinn-plant: --bus can:%s: %s\n"
+                 "  (a virtual bus: `sudo ip link add dev %s type vcan && sudo ip link set %s up`; on a kernel "
+                 "without CAN use tests/hil/vcan_vm.sh)\n",
+                 iface.c_str(), bus.error().message.c_str(), iface.c_str(), iface.c_str());
+    return 1;
+  }
+
+  struct sigaction sa{};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  sslbpinn::sim::CanPlant plant(*bus, cfg);
+  const std::int64_t start = sslbpinn::hal::monotonic_now_ns();
+  const std::int64_t end = duration > 0.0 ? start + static_cast<std::int64_t>(duration * 1e9) : INT64_MAX;
+  std::fprintf(stderr, "sslbpinn-plant: %s on %s, %s, %g Hz, T range +-%g N m\n", protocol.c_str(),
+               iface.c_str(), lockstep ? "lock step" : "real time", rate, cfg.limits.t_max);
+  while (!g_stop.load()) {
+    const std::int64_t now = sslbpinn::hal::monotonic_now_ns();
+    if (now >= end) break;
+    plant.service(now);
+    (void)bus->wait_readable_until(std::min(plant.next_deadline_ns(now), end));
+  }
+  const std::string summary = plant.summary();
+  std::fputs(summary.c_str(), stdout);
+  std::fflush(stdout);
+  if (!summary_path.empty()) std::ofstream(summary_path) << summary;
+  return 0;
+}
