@@ -77,8 +77,14 @@ RunResult run_experiment(const firmware::RuntimeConfig& config, const RunRequest
   core::ControllerConfig<2> cc = config.controller;
   cc.method = request.method;
 
-  // The controller holds the exact_solve matrix (kappa_M^2 doubles): too big for a thread stack.
+  // About 20 KB of state, and the exact_solve scratch matrix (kappa_M^2 doubles) when that
+  // option is chosen: kept off the thread's stack.
   auto ctl = std::make_unique<Ctl>(cc);
+  std::unique_ptr<Ctl::LoopSolveWorkspace> loop_ws;
+  if (cc.algebraic_loop == core::AlgebraicLoop::exact_solve) {
+    loop_ws = std::make_unique<Ctl::LoopSolveWorkspace>();
+    ctl->attach_loop_solve_workspace(loop_ws.get());
+  }
   {
     const firmware::WeightSet w0 =
         request.initial ? *request.initial : initial_weights(request.seed, so.weight_init_bound, cc.gravity_net);

@@ -62,8 +62,10 @@ TEST(Controller, AlgebraicLoopStrategiesAgreeWhereTheLoopContracts) {
   const Ctl base = run(cfg, 1500);
   const core::JointState<2> m{core::Vec<2>(0.3, -0.1), core::Vec<2>(0.9, -1.2)};
   const core::DesiredSample<2> d = core::PaperTrajectory<2>{}.sample(1.5);
+  static Ctl::LoopSolveWorkspace ws;
   const auto tick = [&](const Ctl& from, core::AlgebraicLoop mode, int iters) {
     Ctl c = from;
+    c.attach_loop_solve_workspace(&ws);
     core::ControllerConfig<2> k = cfg;
     k.algebraic_loop = mode;
     k.fixed_point_iterations = iters;
@@ -75,6 +77,7 @@ TEST(Controller, AlgebraicLoopStrategiesAgreeWhereTheLoopContracts) {
   const auto [fp, cf] = tick(base, core::AlgebraicLoop::fixed_point, 30);
   const auto [prev, cp] = tick(base, core::AlgebraicLoop::previous_tick, 1);
   EXPECT_EQ(ce.loop_solve_singular, 0);
+  EXPECT_EQ(ce.loop_solve_unavailable, 0);
   EXPECT_EQ(cf.loop_not_contracting, base.counters().loop_not_contracting);
   // The fixed point converges to the exact solution ...
   EXPECT_LT((fp - exact).norm() / exact.norm(), 1e-12);
@@ -88,6 +91,14 @@ TEST(Controller, AlgebraicLoopStrategiesAgreeWhereTheLoopContracts) {
   std::printf("previous_tick vs exact_solve: relative difference %.3e\n", prev_gap);
   EXPECT_GT(prev_gap, 1e-9);
   EXPECT_LT(prev_gap, 0.05);
+  // Without a workspace exact_solve says so and falls back to the previous-tick scheme.
+  Ctl bare = base;
+  core::ControllerConfig<2> k = cfg;
+  k.algebraic_loop = core::AlgebraicLoop::exact_solve;
+  bare.configure(k);
+  bare.step(m, d, 1e-3);
+  EXPECT_EQ(bare.counters().loop_solve_unavailable, 1);
+  EXPECT_LT((bare.weight_rates().M - prev).norm() / prev.norm(), 1e-12);
 }
 
 TEST(Controller, LoopGainMonitorFlagsANonContractingLoop) {

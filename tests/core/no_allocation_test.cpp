@@ -28,8 +28,10 @@ using namespace sslbpinn;
 template <int N>
 void run_without_allocation(core::ControllerConfig<N> cfg) {
   using Ctl = core::Controller<N>;
-  static Ctl c;  // static storage: the controller's ~0.25 MB never touch the heap or the stack
+  static Ctl c;  // static storage, as firmware would hold it
+  static typename Ctl::LoopSolveWorkspace ws;
   c.configure(cfg);
+  c.attach_loop_solve_workspace(&ws);
   typename Ctl::Weights w;
   w.M.setConstant(0.1);
   w.C.setConstant(-0.05);
@@ -49,6 +51,7 @@ void run_without_allocation(core::ControllerConfig<N> cfg) {
   Eigen::internal::set_is_malloc_allowed(true);
   EXPECT_EQ(g_allocations.load() - before, 0);
   EXPECT_TRUE(c.diagnostics().tau.allFinite());
+  EXPECT_EQ(c.counters().loop_solve_unavailable, 0);
 }
 
 TEST(NoAllocation, SsLbPinnStep) { run_without_allocation<2>({}); }

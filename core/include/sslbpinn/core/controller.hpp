@@ -58,10 +58,17 @@ class Controller {
     double loop_gain = 0.0;      // Gamma_M |H_w thetadot| / |thetadot| (when monitored)
   };
 
+  // Scratch storage of the exact_solve option (kappa_M^2 doubles, 218 KB for the paper's net M),
+  // owned by the caller so that controllers that never solve do not carry it.
+  struct LoopSolveWorkspace {
+    std::array<double, static_cast<std::size_t>(NetM::kParams) * static_cast<std::size_t>(NetM::kParams)> a{};
+  };
+
   struct Counters {
     ProjectionCounters M, C, F, G;
     long loop_not_contracting = 0;  // ticks on which the algebraic-loop iteration may diverge
     long loop_solve_singular = 0;   // exact_solve ticks that fell back to previous_tick
+    long loop_solve_unavailable = 0;  // exact_solve ticks without a workspace (previous_tick used)
     long ticks = 0;
   };
 
@@ -75,6 +82,9 @@ class Controller {
     s_ = cfg_.scalar_terms == ScalarTerms::ones_vector ? ones_xi * ones_xi : 1.0;
   }
   [[nodiscard]] const Config& config() const noexcept { return cfg_; }
+
+  // Storage for AlgebraicLoop::exact_solve; it must outlive the controller's use of it.
+  void attach_loop_solve_workspace(LoopSolveWorkspace* ws) noexcept { loop_ws_ = ws; }
 
   // Initial weights; resets Ehat, the previous weight rates and the counters.
   void reset(const Weights& w) noexcept {
@@ -239,9 +249,17 @@ class Controller {
       }
       case AlgebraicLoop::exact_solve: {
         // b = Gamma_M ((d/dt Phi'_M along (qd, 0))^T w - Phi'_M^T u); A = I - Gamma_M H_w.
+        if (loop_ws_ == nullptr) {
+          ++counters_.loop_solve_unavailable;
+          NetM::tangent(w_.M, cache_M_, m.qd, &rates_.M, tangent_M_);
+          NetM::fused_adaptation_product(w_.M, &rates_.M, cache_M_, tangent_M_, -u_M, w, next_.M);
+          next_.M *= gm;
+          D.loop_gain = 0.0;
+          break;
+        }
         NetM::fused_adaptation_product(w_.M, nullptr, cache_M_, tangent_Mx_, -u_M, w, next_.M);
         next_.M *= gm;
-        Eigen::Map<Eigen::Matrix<double, kM, kM>> A(loop_matrix_.data());
+        Eigen::Map<Eigen::Matrix<double, kM, kM>> A(loop_ws_->a.data());
         ThetaM basis = ThetaM::Zero();
         ThetaM column;
         const typename NetM::Input zero_x = NetM::Input::Zero();
@@ -254,7 +272,7 @@ class Controller {
           basis(j) = 0.0;
         }
         ThetaM x = next_.M;
-        if (lu_solve_in_place(loop_matrix_.data(), x.data(), kM)) {
+        if (lu_solve_in_place(loop_ws_->a.data(), x.data(), kM)) {
           next_.M = x;
         } else {
           ++counters_.loop_solve_singular;
@@ -305,7 +323,7 @@ class Controller {
   typename NetG::Cache cache_G_{};
   typename NetM::Tangent tangent_M_{}, tangent_Mx_{}, tangent_H_{};
   ThetaM hv_ = ThetaM::Zero();
-  std::array<double, static_cast<std::size_t>(kM) * static_cast<std::size_t>(kM)> loop_matrix_{};  // exact_solve only
+  LoopSolveWorkspace* loop_ws_ = nullptr;  // exact_solve only
 };
 
 // The paper's controller on a two-link arm.
