@@ -55,16 +55,17 @@ sslbpinn_warnings(hil_vcan_echo_check)
 target_include_directories(hil_vcan_echo_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 # sslbpinn_add_hil_test(<name> GUEST_SCRIPT <file> [BINS <target|file>...] [DATA <file>...]
-#                       [ARGS <arg>...] [ENV <K=V>...] [REALTIME] [TIMEOUT <s>]
-#                       [CHECK <target|program> [<arg>...]])
+#                       [ARGS <arg>...] [ENV <K=V>...] [REALTIME] [ICOUNT_SHIFT <n>]
+#                       [TIMEOUT <s>] [CHECK <target|program> [<arg>...]])
 # Registers ctest "hil.<name>" (label hil): run_hil.sh runs GUEST_SCRIPT with the BINS on a
 # vcan interface, natively or in the VM, collects $HIL_OUT into
 # ${CMAKE_CURRENT_BINARY_DIR}/hil-results/<name>, then runs CHECK there (relative arguments are
 # relative to that directory). BINS must be static executables (see sslbpinn_hil_static).
 # TIMEOUT (default 600) is ctest's limit; the VM run gets TIMEOUT - 120 s, the rest is for a
-# cold package download.
+# cold package download. ICOUNT_SHIFT (VM virtual time: 2^n ns per guest instruction, default 3)
+# makes the guest CPU faster in virtual time for tests with a heavy per-tick load.
 function(sslbpinn_add_hil_test name)
-  cmake_parse_arguments(H "REALTIME" "GUEST_SCRIPT;TIMEOUT" "BINS;DATA;ARGS;ENV;CHECK" ${ARGN})
+  cmake_parse_arguments(H "REALTIME" "GUEST_SCRIPT;TIMEOUT;ICOUNT_SHIFT" "BINS;DATA;ARGS;ENV;CHECK" ${ARGN})
   if(NOT H_GUEST_SCRIPT)
     message(FATAL_ERROR "sslbpinn_add_hil_test(${name}): GUEST_SCRIPT is required")
   endif()
@@ -99,6 +100,9 @@ function(sslbpinn_add_hil_test name)
   if(H_REALTIME)
     list(APPEND args --realtime)
   endif()
+  if(DEFINED H_ICOUNT_SHIFT)
+    list(APPEND args --icount-shift ${H_ICOUNT_SHIFT})
+  endif()
   if(H_CHECK)
     list(POP_FRONT H_CHECK check_cmd)
     if(TARGET ${check_cmd})
@@ -116,3 +120,66 @@ sslbpinn_add_hil_test(vcan_echo_smoke
   BINS hil_vcan_echo
   ARGS 5
   CHECK hil_vcan_echo_check --log candump.log --summary vcan_echo.summary)
+
+# ------------------------------------------------------------------ tracking: plant + controller
+if(TARGET sslbpinn_can_plant)
+  # Baseline-ISA copies of the libraries the VM programs link (the regular ones may be built
+  # with -march=native, which qemu's CPU cannot run).
+  set(_hil_portable_src)
+  foreach(lib sslbpinn_hal sslbpinn_sim_can sslbpinn_can_plant)
+    get_target_property(_src ${lib} SOURCES)
+    get_target_property(_dir ${lib} SOURCE_DIR)
+    foreach(s IN LISTS _src)
+      if(IS_ABSOLUTE "${s}")
+        list(APPEND _hil_portable_src ${s})
+      else()
+        list(APPEND _hil_portable_src ${_dir}/${s})
+      endif()
+    endforeach()
+  endforeach()
+  add_library(hil_portable STATIC ${_hil_portable_src})
+  target_include_directories(hil_portable PUBLIC
+    $<TARGET_PROPERTY:sslbpinn_hal,INTERFACE_INCLUDE_DIRECTORIES>
+    $<TARGET_PROPERTY:sslbpinn_sim_can,INTERFACE_INCLUDE_DIRECTORIES>
+    $<TARGET_PROPERTY:sslbpinn_can_plant,INTERFACE_INCLUDE_DIRECTORIES>)
+  target_link_libraries(hil_portable PUBLIC sslbpinn_sim_hal Threads::Threads)
+  sslbpinn_warnings(hil_portable)
+  if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+    target_compile_options(hil_portable PRIVATE -march=x86-64 -mtune=generic)
+  endif()
+
+  # sslbpinn-plant, static, for the VM.
+  add_executable(hil_sslbpinn_plant ${PROJECT_SOURCE_DIR}/sim_hal/plant/main.cpp)
+  set_target_properties(hil_sslbpinn_plant PROPERTIES OUTPUT_NAME sslbpinn-plant)
+  target_link_libraries(hil_sslbpinn_plant PRIVATE hil_portable CLI11::CLI11)
+  sslbpinn_warnings(hil_sslbpinn_plant)
+  sslbpinn_hil_static(hil_sslbpinn_plant)
+
+  add_executable(hil_driver hil_driver.cpp)
+  set_target_properties(hil_driver PROPERTIES OUTPUT_NAME sslbpinn-hil-driver)
+  target_link_libraries(hil_driver PRIVATE hil_portable CLI11::CLI11)
+  sslbpinn_warnings(hil_driver)
+  sslbpinn_hil_static(hil_driver)
+
+  add_executable(hil_tracking_check hil_tracking_check.cpp)
+  target_include_directories(hil_tracking_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(hil_tracking_check PRIVATE sslbpinn_hal sslbpinn_sim_hal)
+  sslbpinn_warnings(hil_tracking_check)
+
+  # 10 s of the paper's trajectory at 1 kHz, lock step, MIT and ODrive; then the plant going
+  # silent at 0.5 s of a 1 s run (stale joints, missing replies counted).
+  foreach(proto mit odrive)
+    sslbpinn_add_hil_test(tracking_${proto}
+      GUEST_SCRIPT hil_tracking.sh
+      BINS hil_sslbpinn_plant hil_driver
+      ARGS ${proto} 10
+      ICOUNT_SHIFT 1
+      CHECK hil_tracking_check --protocol ${proto})
+  endforeach()
+  sslbpinn_add_hil_test(tracking_mit_stop_after
+    GUEST_SCRIPT hil_tracking.sh
+    BINS hil_sslbpinn_plant hil_driver
+    ARGS mit 1 --stop-after-s 0.5
+    ICOUNT_SHIFT 1
+    CHECK hil_tracking_check --protocol mit --stop-after-s 0.5)
+endif()

@@ -29,6 +29,15 @@ inline Controller2::Weights seeded_weights(std::uint64_t seed = 0) {
   return w;
 }
 
+// The weights in draw order M, C, F (as written to and read from the HIL result files).
+inline std::vector<double> flatten(const Controller2::Weights& w) {
+  std::vector<double> v;
+  for (Eigen::Index i = 0; i < w.M.size(); ++i) v.push_back(w.M(i));
+  for (Eigen::Index i = 0; i < w.C.size(); ++i) v.push_back(w.C(i));
+  for (Eigen::Index i = 0; i < w.F.size(); ++i) v.push_back(w.F(i));
+  return v;
+}
+
 // Root mean square of q - q_d(k dt) over every tick and joint.
 inline double tracking_rms(const std::vector<core::Vec<2>>& q, double dt) {
   const core::PaperTrajectory<2> traj;

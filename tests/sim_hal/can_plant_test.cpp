@@ -22,7 +22,7 @@ namespace {
 using namespace sslbpinn;
 using hal::MotorProtocol;
 
-constexpr double kTMax = 60.0;
+constexpr double kTMax = 80.0;
 
 hal::MitLimits wide_limits() {
   hal::MitLimits l = hal::kAk80_9Limits;
