@@ -221,8 +221,7 @@ class Controller {
           D.loop_gain = nv > 0.0 ? gm * hv_.norm() / nv : 0.0;
           if (D.loop_gain >= 1.0) ++counters_.loop_not_contracting;
         } else {
-          NetM::tangent(w_.M, cache_M_, m.qd, &rates_.M, tangent_M_);
-          NetM::fused_adaptation_product(w_.M, &rates_.M, cache_M_, tangent_M_, -u_M, w, next_.M);
+          one_step_rate(m, u_M, w);
           D.loop_gain = 0.0;
         }
         next_.M *= gm;
@@ -251,8 +250,7 @@ class Controller {
         // b = Gamma_M ((d/dt Phi'_M along (qd, 0))^T w - Phi'_M^T u); A = I - Gamma_M H_w.
         if (loop_ws_ == nullptr) {
           ++counters_.loop_solve_unavailable;
-          NetM::tangent(w_.M, cache_M_, m.qd, &rates_.M, tangent_M_);
-          NetM::fused_adaptation_product(w_.M, &rates_.M, cache_M_, tangent_M_, -u_M, w, next_.M);
+          one_step_rate(m, u_M, w);
           next_.M *= gm;
           D.loop_gain = 0.0;
           break;
@@ -276,14 +274,19 @@ class Controller {
           next_.M = x;
         } else {
           ++counters_.loop_solve_singular;
-          NetM::tangent(w_.M, cache_M_, m.qd, &rates_.M, tangent_M_);
-          NetM::fused_adaptation_product(w_.M, &rates_.M, cache_M_, tangent_M_, -u_M, w, next_.M);
+          one_step_rate(m, u_M, w);
           next_.M *= gm;
         }
         D.loop_gain = 0.0;
         break;
       }
     }
+  }
+
+  // next_.M = (d/dt Phi'_M along (qd, last tick's thetadot_M))^T w - Phi'_M^T u, unscaled.
+  void one_step_rate(const JointState<N>& m, const VecNN& u_M, const VecNN& w) noexcept {
+    NetM::tangent(w_.M, cache_M_, m.qd, &rates_.M, tangent_M_);
+    NetM::fused_adaptation_product(w_.M, &rates_.M, cache_M_, tangent_M_, -u_M, w, next_.M);
   }
 
   double regressor_norm(const VecN& a) const noexcept {
