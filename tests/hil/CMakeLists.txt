@@ -167,7 +167,9 @@ if(TARGET sslbpinn_can_plant)
   sslbpinn_warnings(hil_tracking_check)
 
   # 10 s of the paper's trajectory at 1 kHz, lock step, MIT and ODrive; then the plant going
-  # silent at 0.5 s of a 1 s run (stale joints, missing replies counted).
+  # silent at 0.5 s of a 1 s run (stale joints, missing replies counted). Virtual time with
+  # 2 ns per guest instruction: at the default 8 ns a controller tick plus the plant's round
+  # does not fit in 1 ms of guest time.
   foreach(proto mit odrive)
     sslbpinn_add_hil_test(tracking_${proto}
       GUEST_SCRIPT hil_tracking.sh
@@ -182,4 +184,11 @@ if(TARGET sslbpinn_can_plant)
     ARGS mit 1 --stop-after-s 0.5
     ICOUNT_SHIFT 1
     CHECK hil_tracking_check --protocol mit --stop-after-s 0.5)
+  # A bus-off error frame from the plant at 0.2 s: the driver stops commanding.
+  sslbpinn_add_hil_test(tracking_mit_bus_off
+    GUEST_SCRIPT hil_tracking.sh
+    BINS hil_sslbpinn_plant hil_driver
+    ARGS mit 0.5 --error-frame-at-s 0.2
+    ICOUNT_SHIFT 1
+    CHECK hil_tracking_check --protocol mit --error-frame-at-s 0.2)
 endif()

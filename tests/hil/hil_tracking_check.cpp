@@ -1,7 +1,7 @@
 // Host-side checker of the HIL tracking tests (sslbpinn-plant --lockstep + sslbpinn-hil-driver on
 // vcan): decodes the candump log and compares the driver's closed loop with the in-process one.
 //
-// usage: hil_tracking_check --protocol mit|odrive [--stop-after-s S] [--mode MODE]
+// usage: hil_tracking_check --protocol mit|odrive [--stop-after-s S | --error-frame-at-s S] [--mode MODE]
 //        (run in the result directory: candump.log, hil_driver.txt, ticks.csv, weights.txt,
 //         plant.summary)
 // Checks: every log line parses; only the documented frames (MIT: DLC-8 commands and
@@ -12,7 +12,9 @@
 // drive; the torques on the wire are the driver's; 1000 +- 2 % commands per second per motor;
 // the driver's and the plant's counters; the weights are the seeded ones; and the tracking RMS
 // is within 10 % of the in-process simulation with the same weights and no noise. With
-// --stop-after-s: the plant's silence from S on is seen as stale joints and missing replies.
+// --stop-after-s: the plant's silence from S on is seen as stale joints and missing replies. With
+// --error-frame-at-s: the plant's bus-off error frame at S puts the driver's bus off, and the
+// driver sends no torque command after it (no stale-command backlog).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -103,7 +105,7 @@ struct MotorTraffic {
 
 int run(int argc, char** argv) {
   std::string protocol;
-  double stop_after = -1.0;
+  double stop_after = -1.0, error_at = -1.0;
   const char* env_mode = std::getenv("HIL_MODE");
   std::string mode = env_mode != nullptr ? env_mode : "native";
   for (int i = 1; i + 1 < argc; i += 2) {
@@ -112,6 +114,8 @@ int run(int argc, char** argv) {
       protocol = argv[i + 1];
     } else if (a == "--stop-after-s") {
       stop_after = std::stod(argv[i + 1]);
+    } else if (a == "--error-frame-at-s") {
+      error_at = std::stod(argv[i + 1]);
     } else if (a == "--mode") {
       mode = argv[i + 1];
     } else {
@@ -121,6 +125,7 @@ int run(int argc, char** argv) {
   if (protocol != "mit" && protocol != "odrive") throw std::invalid_argument("--protocol mit|odrive is required");
   const bool mit = protocol == "mit";
   const bool fault = stop_after >= 0.0;
+  const bool bus_off_fault = error_at >= 0.0;
 
   const auto drv = read_kv("hil_driver.txt");
   const auto plant = read_kv("plant.summary");
@@ -131,7 +136,9 @@ int run(int argc, char** argv) {
   const double t_max = num(drv, "t_max");
   check(ticks.size() == n_ticks, "ticks.csv has " + std::to_string(ticks.size()) + " rows, driver reports " +
                                      std::to_string(n_ticks));
-  check(static_cast<double>(n_ticks) * dt >= (fault ? 1.0 : 10.0) - 1e-9, "run shorter than required");
+  check(static_cast<double>(n_ticks) * dt >= (fault || bus_off_fault ? 0.5 : 10.0) - 1e-9, "run shorter than required");
+  // Commands on the wire: one per tick, up to the bus-off in that fault test.
+  const std::size_t n_cmds = bus_off_fault ? static_cast<std::size_t>(std::llround(error_at * rate)) : n_ticks;
 
   // Weights: exactly the seeded draw.
   {
@@ -275,23 +282,23 @@ int run(int argc, char** argv) {
       fault ? static_cast<std::size_t>(std::llround(stop_after * rate)) - 1 : n_ticks;
   for (auto& [id, t] : m) {
     const std::string who = (mit ? "motor " : "axis ") + std::to_string(id);
-    check(t.cmd_times.size() == n_ticks, who + ": " + std::to_string(t.cmd_times.size()) +
-                                             " torque commands in the log, expected " + std::to_string(n_ticks));
+    check(t.cmd_times.size() == n_cmds, who + ": " + std::to_string(t.cmd_times.size()) +
+                                            " torque commands in the log, expected " + std::to_string(n_cmds));
     if (mit) {
       check(t.enter == 1 && t.exit == 1, who + ": " + std::to_string(t.enter) + " enter / " + std::to_string(t.exit) +
                                              " exit frames, expected 1 / 1");
       // enter + commands + exit, each answered once (in the fault test the silence starts inside).
-      const std::size_t want_replies = fault ? 1 + answered_ticks : n_ticks + 2;
+      const std::size_t want_replies = fault ? 1 + answered_ticks : n_cmds + 2;
       check(t.replies == want_replies, who + ": " + std::to_string(t.replies) + " replies, expected " +
                                            std::to_string(want_replies));
       check(fault || t.unanswered == 0, who + ": " + std::to_string(t.unanswered) + " frame(s) without a reply");
     } else {
       check(t.enter >= 1, who + ": no Clear_Errors in the enable sequence");
-      check(t.replies == answered_ticks, who + ": " + std::to_string(t.replies) + " estimates answering a round, "
+      check(t.replies == (bus_off_fault ? n_cmds : answered_ticks), who + ": " + std::to_string(t.replies) + " estimates answering a round, "
                                              "expected " + std::to_string(answered_ticks));
       check(t.in_window_unsolicited == 0, who + ": " + std::to_string(t.in_window_unsolicited) +
                                               " estimate(s) not answering a torque command during control");
-      if (!fault) {
+      if (!fault && !bus_off_fault) {
         // During control (first to last torque command) heartbeats come every 100 ms.
         const auto hb = static_cast<std::size_t>(std::count_if(
             t.heartbeat_times.begin(), t.heartbeat_times.end(),
@@ -348,12 +355,17 @@ int run(int argc, char** argv) {
   // ---------------------------------------------------------------- counters
   auto zero = [&](const char* key) { check(num(drv, key) == 0.0, std::string("driver ") + key + " = " + drv.at(key)); };
   for (const char* k : {"duplicate_replies", "wrong_id", "unknown_motor", "malformed", "out_of_range", "tx_queue_full",
-                        "tx_errors", "bus_unexpected", "bus_rx_overflow", "bus_error_frames", "bus_off"})
+                        "tx_errors", "bus_unexpected", "bus_rx_overflow"})
     zero(k);
+  for (const char* k : {"bus_error_frames", "bus_off"}) {
+    const double want = bus_off_fault ? 1.0 : 0.0;
+    check(num(drv, k) == want, std::string("driver ") + k + " = " + drv.at(k) + ", expected " + std::to_string(want));
+  }
   const double want_missing = fault ? 2.0 * static_cast<double>(n_ticks - answered_ticks) : 0.0;
   check(num(drv, "missing_replies") == want_missing,
         "driver missing_replies = " + drv.at("missing_replies") + ", expected " + std::to_string(want_missing));
-  check(num(plant, "rounds") == static_cast<double>(n_ticks), "plant rounds = " + plant.at("rounds"));
+  check(num(plant, "rounds") == static_cast<double>(n_cmds), "plant rounds = " + plant.at("rounds"));
+  if (bus_off_fault) check(num(plant, "fault_error_frames") == 1.0, "plant error frames = " + plant.at("fault_error_frames"));
   check(num(plant, "round_overruns") == 0.0, "plant round_overruns = " + plant.at("round_overruns"));
   check(num(plant, "frames_ignored") == 0.0, "plant frames_ignored = " + plant.at("frames_ignored"));
   check(num(plant, "send_failures") == 0.0, "plant send_failures = " + plant.at("send_failures"));
@@ -364,7 +376,7 @@ int run(int argc, char** argv) {
   const double rms = hil::tracking_rms(qs, dt);
   const hil::ReferenceRun ref = hil::in_process_reference(hil::seeded_weights(0), n_ticks, dt, {0.4, -0.3});
   double max_dq = 0.0;
-  const std::size_t compare = std::min(fault ? answered_ticks : n_ticks, ticks.size());
+  const std::size_t compare = std::min(fault ? answered_ticks : n_cmds, ticks.size());
   for (std::size_t k = 0; k < compare; ++k) max_dq = std::max(max_dq, (qs[k] - ref.q[k]).cwiseAbs().maxCoeff());
   if (fault) {
     std::size_t stale = 0;
@@ -373,7 +385,7 @@ int run(int argc, char** argv) {
     }
     check(stale + answered_ticks + 1 == ticks.size(), "after the silence " + std::to_string(stale) +
                                                           " ticks saw stale joints, expected every one");
-  } else {
+  } else if (!bus_off_fault) {
     check(std::abs(rms - ref.rms) <= 0.1 * ref.rms, "tracking RMS " + std::to_string(rms) +
                                                         " rad is not within 10 % of the in-process " +
                                                         std::to_string(ref.rms) + " rad");
@@ -388,7 +400,8 @@ int run(int argc, char** argv) {
               static_cast<double>(pct(all_rtt, 0.5)) / 1e3, static_cast<double>(pct(all_rtt, 0.99)) / 1e3,
               static_cast<double>(pct(all_rtt, 1.0)) / 1e3, drv.at("rtt_us_p50").c_str(), drv.at("rtt_us_p99").c_str(),
               drv.at("rtt_us_max").c_str(), mode.c_str());
-  std::printf("hil_tracking_check %s%s: %zu frames: %s\n", protocol.c_str(), fault ? " (stop-after fault)" : "",
+  std::printf("hil_tracking_check %s%s: %zu frames: %s\n", protocol.c_str(),
+              fault ? " (stop-after fault)" : (bus_off_fault ? " (bus-off fault)" : ""),
               log.records.size(), g_failures == 0 ? "PASS" : "FAIL");
   return g_failures == 0 ? 0 : 1;
 }
