@@ -1,5 +1,5 @@
-# firmware: the runtime layer. Configuration and weight files (sslbpinn_config) and the
-# simulation program sslbpinn-sim; the real-time loop will sit beside them.
+# firmware: the runtime layer. Configuration and weight files (sslbpinn_config), the simulation
+# program sslbpinn-sim and the real-time runtime sslbpinn-fw (sslbpinn_fw + fw/main.cpp).
 find_package(nlohmann_json REQUIRED)
 
 add_library(sslbpinn_config STATIC
@@ -12,6 +12,16 @@ target_include_directories(sslbpinn_config PUBLIC
 target_link_libraries(sslbpinn_config PUBLIC sslbpinn_core sslbpinn_sim_hal PRIVATE tomlplusplus::tomlplusplus)
 target_compile_features(sslbpinn_config PUBLIC cxx_std_20)
 sslbpinn_warnings(sslbpinn_config)
+
+# The real-time runtime: configuration, supervisor, telemetry, statistics, loop and backends.
+add_library(sslbpinn_fw STATIC
+  src/fw_config.cpp
+  src/safety_supervisor.cpp
+  src/loop_stats.cpp)
+add_library(sslbpinn::fw ALIAS sslbpinn_fw)
+target_link_libraries(sslbpinn_fw PUBLIC sslbpinn_config sslbpinn_hal
+  PRIVATE tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
+sslbpinn_warnings(sslbpinn_fw)
 
 add_subdirectory(sim)
 

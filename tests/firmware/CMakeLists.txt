@@ -6,3 +6,8 @@ sslbpinn_add_test(sim_experiment_test SOURCES sim_experiment_test.cpp LIBS sslbp
 sslbpinn_add_test(sim_cli_test SOURCES sim_cli_test.cpp LIBS sslbpinn_simapp)
 target_compile_definitions(controller_toml_test PRIVATE
   SSLBPINN_PAPER_TOML="${PROJECT_SOURCE_DIR}/firmware/config/paper.toml")
+sslbpinn_add_test(fw_config_test SOURCES fw_config_test.cpp LIBS sslbpinn_fw)
+target_compile_definitions(fw_config_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
+sslbpinn_add_test(safety_supervisor_test SOURCES safety_supervisor_test.cpp LIBS sslbpinn_fw)
+sslbpinn_add_test(telemetry_ring_test SOURCES telemetry_ring_test.cpp LIBS sslbpinn_fw Threads::Threads)
+sslbpinn_add_test(loop_stats_test SOURCES loop_stats_test.cpp LIBS sslbpinn_fw nlohmann_json::nlohmann_json)

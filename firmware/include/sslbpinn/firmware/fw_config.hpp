@@ -1,0 +1,112 @@
+// The sslbpinn-fw configuration file: controller tables of sslbpinn-sim plus loop, bus, joints, safety, telemetry, weights.
+//
+// Tables (every key optional unless noted; firmware/config/fw-*.toml list them all):
+//   [gains] [projection] [options] [plant]   as in controller_toml.hpp (same keys, same checks)
+//   [simulation]  q0 qd0 noise snr_db plant_substeps qdd_average_window literal_typo (the sim
+//                 backend's plant; rate and duration are [loop] rate and --duration here)
+//   [loop]        rate priority cpu read_timeout duration lock_memory dma_latency
+//   [bus]         interface host_id max_consecutive_tx_drops
+//   [[joints]]    exactly two: name protocol motor_id limits | [joints.ranges] sign gear_ratio
+//                 zero_offset torque_max velocity_max position_min position_max
+//   [safety]      stale_ticks overrun_budget overrun_window on_safe_stop enable_timeout disable_timeout
+//   [telemetry]   csv decimation status
+//   [weights]     initial save init_bound seed
+// Any unknown key, wrong type or out-of-range value throws ConfigError (file, key, value, allowed).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include "sslbpinn/firmware/config_error.hpp"
+#include "sslbpinn/firmware/controller_toml.hpp"
+#include "sslbpinn/hal/mit_codec.hpp"
+#include "sslbpinn/hal/motor_driver.hpp"
+
+namespace sslbpinn::firmware {
+
+inline constexpr std::size_t kFwJoints = 2;
+
+struct LoopConfig {
+  double rate = 1000.0;        // [Hz], in [1, 20000]
+  int priority = 80;           // SCHED_FIFO priority 1..99; 0 = stay SCHED_OTHER
+  int cpu = -1;                // CPU to pin the loop to; -1 = no pinning
+  double read_timeout = 0.2;   // wait for replies up to this fraction of the period, in [0, 0.9]
+  double duration = 0.0;       // [s]; 0 = until SIGINT/SIGTERM (--duration overrides)
+  bool lock_memory = true;     // mlockall + prefault
+  bool dma_latency = true;     // hold /dev/cpu_dma_latency at 0
+};
+
+struct BusConfig {
+  std::string interface = "sim";  // "sim" (in-process plant) or a SocketCAN interface name
+  std::uint32_t host_id = 0;      // MIT replies go to this ID
+  std::uint32_t max_consecutive_tx_drops = 3;
+  [[nodiscard]] bool is_sim() const noexcept { return interface == "sim"; }
+};
+
+struct JointConfig {
+  std::string name;
+  hal::MotorProtocol protocol = hal::MotorProtocol::mit;
+  std::uint32_t motor_id = 1;
+  std::string limits_name = "AK80-9";  // MIT preset; "custom" when [joints.ranges] is given
+  hal::MitLimits limits = hal::kAk80_9Limits;
+  double sign = 1.0;
+  double gear_ratio = 1.0;
+  double zero_offset = 0.0;     // [rad] motor side
+  double torque_max = 60.0;     // |tau| [N m] joint side; beyond it: safe stop
+  double velocity_max = 20.0;   // |qd| [rad/s]
+  double position_min = -3.2;   // [rad]
+  double position_max = 3.2;    // [rad]
+};
+
+enum class OnSafeStop : std::uint8_t { exit, hold };
+
+struct SafetyConfig {
+  int stale_ticks = 3;          // feedback missing for more than this many ticks in a row: stop
+  int overrun_budget = 50;      // late ticks allowed per window; more: stop
+  double overrun_window = 1.0;  // [s]
+  OnSafeStop on_safe_stop = OnSafeStop::exit;  // hold: wait for SIGUSR1 (re-enable) or a signal
+  double enable_timeout = 0.5;  // [s]
+  double disable_timeout = 0.1; // [s]
+};
+
+struct TelemetryConfig {
+  std::string csv;     // per-tick CSV (sslbpinn-sim's --csv columns); empty = none
+  int decimation = 1;  // one CSV row every N ticks
+  bool status = true;  // a status line once a second
+};
+
+struct WeightsConfig {
+  std::string initial;  // weights TOML of sslbpinn-sim; empty = U(-init_bound, init_bound)
+  std::string save;     // where to write the learned weights at shutdown; empty = nowhere
+  double init_bound = 1.0;
+  std::uint64_t seed = 0;
+};
+
+struct FwConfig {
+  RuntimeConfig runtime{};  // controller, plant, simulation (the sim backend's plant)
+  LoopConfig loop{};
+  BusConfig bus{};
+  std::array<JointConfig, kFwJoints> joints{};
+  SafetyConfig safety{};
+  TelemetryConfig telemetry{};
+  WeightsConfig weights{};
+  FwConfig();
+};
+
+// Parses the text of a firmware configuration file; `source` names it in errors.
+[[nodiscard]] FwConfig parse_fw_config(std::string_view text, const std::string& source);
+[[nodiscard]] FwConfig load_fw_config(const std::filesystem::path& file);
+
+// Re-checks a configuration after command-line overrides (e.g. --bus, --duration, --rate).
+void validate(const FwConfig& c, const std::string& source);
+
+// The motor driver's view of the joints (CAN backends).
+[[nodiscard]] hal::MotorDriverConfig motor_driver_config(const FwConfig& c);
+
+[[nodiscard]] std::string_view to_string(hal::MotorProtocol p) noexcept;
+[[nodiscard]] std::string_view to_string(OnSafeStop s) noexcept;
+
+}  // namespace sslbpinn::firmware

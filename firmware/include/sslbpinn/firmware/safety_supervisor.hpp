@@ -1,0 +1,117 @@
+// The safety supervisor: a pure state machine init -> enabling -> running -> safe-stop -> fault.
+//
+// check() runs once per tick on the measured state, the command and the bus; the first violation
+// moves running to safe-stop (zero torque, then the loop disables the motors) and records the
+// reason with the numbers behind it. Leaving safe-stop needs an explicit request_reenable().
+// Allocation-free and noexcept, so it runs inside the real-time tick.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string_view>
+
+#include "sslbpinn/hal/can_bus.hpp"
+
+namespace sslbpinn::firmware {
+
+enum class SupervisorState : std::uint8_t { init, enabling, running, safe_stop, fault };
+
+enum class StopReason : std::uint8_t {
+  none,
+  stale_feedback,  // a joint without fresh feedback for more than stale_ticks ticks
+  not_finite,      // NaN or infinity in q, qd or tau
+  torque_limit,
+  velocity_limit,
+  position_limit,
+  bus_off,
+  error_passive,
+  overrun_budget,  // more late ticks than the budget within one window
+  signal,          // SIGINT or SIGTERM
+  shutdown,        // end of --duration
+  enable_failed,   // the drives did not confirm torque control
+  disable_failed,  // the drives did not confirm the stop (-> fault)
+  actuator_fault,  // the driver reported a drive fault or a stuck TX queue
+};
+
+[[nodiscard]] std::string_view to_string(SupervisorState s) noexcept;
+// The text used in logs and in the stats JSON ("stale feedback", "torque limit", ...).
+[[nodiscard]] std::string_view to_string(StopReason r) noexcept;
+
+template <std::size_t N>
+struct SafetyLimitsT {
+  int stale_ticks = 3;
+  int overrun_budget = 50;
+  std::int64_t overrun_window_ticks = 1000;
+  std::array<double, N> torque_max{}, velocity_max{}, position_min{}, position_max{};
+};
+
+// One tick's inputs.
+template <std::size_t N>
+struct SafetyInputT {
+  std::array<double, N> q{}, qd{}, tau{};
+  std::uint32_t stale_mask = 0;  // bit j: joint j had no fresh feedback this tick
+  hal::BusState bus = hal::BusState::error_active;
+  bool late = false;             // this tick started after its deadline had passed by a period
+  bool actuator_fault = false;   // the driver reported a drive fault or a stuck queue
+  bool stop_signal = false;      // SIGINT/SIGTERM seen
+  bool shutdown = false;         // the run's duration is over
+};
+
+// A state change with its reason; `detail` holds the numbers (fixed-size text, no allocation).
+struct Transition {
+  std::int64_t tick = 0;
+  SupervisorState from = SupervisorState::init, to = SupervisorState::init;
+  StopReason reason = StopReason::none;
+  int joint = -1;
+  std::array<char, 160> detail{};
+  [[nodiscard]] std::string_view text() const noexcept;
+};
+
+class SafetySupervisor {
+ public:
+  static constexpr std::size_t N = 2;
+  using Limits = SafetyLimitsT<N>;
+  using Input = SafetyInputT<N>;
+
+  explicit SafetySupervisor(const Limits& limits) noexcept : limits_(limits) {}
+
+  [[nodiscard]] SupervisorState state() const noexcept { return state_; }
+  [[nodiscard]] StopReason reason() const noexcept { return reason_; }  // of the last safe-stop/fault
+  [[nodiscard]] const Transition& last_transition() const noexcept { return last_; }
+  [[nodiscard]] std::uint64_t transitions() const noexcept { return transitions_; }
+  // True only in running: the loop sends the controller's torque; otherwise zero.
+  [[nodiscard]] bool torque_allowed() const noexcept { return state_ == SupervisorState::running; }
+  [[nodiscard]] const Limits& limits() const noexcept { return limits_; }
+
+  // init -> enabling (the loop then enables the drives). False in any other state.
+  bool begin_enable(std::int64_t tick) noexcept;
+  // enabling -> running on success; enabling -> safe-stop (enable_failed) otherwise.
+  bool enable_result(bool ok, std::int64_t tick, const char* detail) noexcept;
+  // One tick in running: returns true when this tick moved to safe-stop. Also counts the stale
+  // ticks and the overrun window. In other states only signals are looked at.
+  bool check(const Input& in, std::int64_t tick) noexcept;
+  // Stops from outside the tick (a signal while enabling, say); running/enabling -> safe-stop.
+  bool stop(StopReason why, std::int64_t tick, const char* detail) noexcept;
+  // After safe-stop the loop disables the drives: a failure is a fault (no way back).
+  void disable_result(bool ok, std::int64_t tick, const char* detail) noexcept;
+  // safe-stop -> enabling: the explicit re-enable. Refused in fault and after signal/shutdown.
+  bool request_reenable(std::int64_t tick) noexcept;
+
+  [[nodiscard]] int stale_run(std::size_t joint) const noexcept { return stale_run_[joint]; }
+  [[nodiscard]] int overruns_in_window() const noexcept { return window_overruns_; }
+
+ private:
+  bool go(SupervisorState to, StopReason why, int joint, std::int64_t tick, const char* fmt, ...) noexcept
+      __attribute__((format(printf, 6, 7)));
+
+  Limits limits_;
+  SupervisorState state_ = SupervisorState::init;
+  StopReason reason_ = StopReason::none;
+  Transition last_{};
+  std::uint64_t transitions_ = 0;
+  std::array<int, N> stale_run_{};
+  int window_overruns_ = 0;
+  std::int64_t window_start_ = 0;
+};
+
+}  // namespace sslbpinn::firmware

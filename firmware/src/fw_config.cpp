@@ -1,0 +1,264 @@
+// Parses and validates the sslbpinn-fw configuration file (see fw_config.hpp).
+#include "sslbpinn/firmware/fw_config.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+#include "toml_reader.hpp"
+
+namespace sslbpinn::firmware {
+namespace {
+
+using detail::node_text;
+using detail::TableReader;
+
+constexpr const char* kControllerTables[] = {"gains", "projection", "options", "plant", "simulation"};
+constexpr const char* kFwTables[] = {"loop", "bus", "joints", "safety", "telemetry", "weights"};
+
+[[noreturn]] void bad(const std::string& file, const std::string& key, double v, const std::string& allowed) {
+  throw ConfigError(file, key, format_double(v), allowed);
+}
+void require(bool ok, const std::string& file, const std::string& key, double v, const std::string& allowed) {
+  if (!ok) bad(file, key, v, allowed);
+}
+bool finite_positive(double v) { return std::isfinite(v) && v > 0.0; }
+
+void read_joint(const toml::table* t, std::size_t j, const std::string& source, JointConfig& out) {
+  const std::string name = "joints[" + std::to_string(j) + "]";
+  TableReader r(t, name, source);
+  r.text("name", out.name);
+  r.choice("protocol", out.protocol, {{"mit", hal::MotorProtocol::mit}, {"odrive", hal::MotorProtocol::odrive}});
+  std::int64_t id = out.motor_id;
+  r.integer64("motor_id", id, 0, 255);
+  out.motor_id = static_cast<std::uint32_t>(id);
+  std::string preset;
+  r.text("limits", preset);
+  if (!preset.empty()) {
+    const hal::Result<hal::MitLimits> found = hal::find_mit_preset(preset);
+    if (!found) throw ConfigError(source, name + ".limits", '"' + preset + '"', found.error().message);
+    out.limits = found.value();
+    out.limits_name = preset;
+  }
+  if (const toml::table* ranges = r.subtable("ranges")) {
+    if (!preset.empty())
+      throw ConfigError(source, name + ".ranges", "a table", "either " + name + ".limits or " + name + ".ranges, not both");
+    TableReader rr(ranges, name + ".ranges", source);
+    hal::MitLimits& l = out.limits;
+    rr.number("p_min", l.p_min);
+    rr.number("p_max", l.p_max);
+    rr.number("v_min", l.v_min);
+    rr.number("v_max", l.v_max);
+    rr.number("t_min", l.t_min);
+    rr.number("t_max", l.t_max);
+    rr.number("kp_min", l.kp_min);
+    rr.number("kp_max", l.kp_max);
+    rr.number("kd_min", l.kd_min);
+    rr.number("kd_max", l.kd_max);
+    rr.reject_unknown();
+    out.limits_name = "custom";
+  }
+  r.number("sign", out.sign);
+  r.number("gear_ratio", out.gear_ratio);
+  r.number("zero_offset", out.zero_offset);
+  r.number("torque_max", out.torque_max);
+  r.number("velocity_max", out.velocity_max);
+  r.number("position_min", out.position_min);
+  r.number("position_max", out.position_max);
+  r.reject_unknown();
+}
+
+}  // namespace
+
+FwConfig::FwConfig() {
+  joints[0].name = "joint1";
+  joints[0].motor_id = 1;
+  joints[1].name = "joint2";
+  joints[1].motor_id = 2;
+}
+
+std::string_view to_string(hal::MotorProtocol p) noexcept { return p == hal::MotorProtocol::mit ? "mit" : "odrive"; }
+std::string_view to_string(OnSafeStop s) noexcept { return s == OnSafeStop::exit ? "exit" : "hold"; }
+
+FwConfig parse_fw_config(std::string_view text, const std::string& source) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream where;
+    where << "syntax error at line " << e.source().begin.line << ", column " << e.source().begin.column
+          << ": " << e.description();
+    throw ConfigError(source, "", where.str(), "TOML 1.0 (https://toml.io)");
+  }
+
+  // The controller tables go through the parser sslbpinn-sim uses, so both read them alike.
+  toml::table controller;
+  for (auto&& [k, v] : root) {
+    bool ctl = false, fw = false;
+    for (const char* t : kControllerTables) ctl = ctl || k.str() == t;
+    for (const char* t : kFwTables) fw = fw || k.str() == t;
+    const bool shape_ok = k.str() == "joints" ? v.is_array_of_tables() : v.is_table();
+    if (!(ctl || fw) || !shape_ok)
+      throw ConfigError(source, std::string(k.str()), node_text(v),
+                        "the tables [gains], [projection], [options], [plant], [simulation], [loop], [bus], "
+                        "[safety], [telemetry], [weights] and two [[joints]]");
+    if (ctl) controller.insert(k, v);
+  }
+  if (const toml::table* sim = root["simulation"].as_table()) {
+    for (const char* moved : {"rate", "duration", "weight_init_bound"})
+      if (const toml::node* n = sim->get(moved))
+        throw ConfigError(source, std::string("simulation.") + moved, node_text(*n),
+                          "not a key of sslbpinn-fw: use loop.rate, loop.duration (--duration) and weights.init_bound");
+  }
+
+  FwConfig c;
+  std::ostringstream controller_text;
+  controller_text << controller;
+  c.runtime = parse_config(controller_text.str(), source, c.runtime);
+
+  {
+    LoopConfig& l = c.loop;
+    TableReader r(root["loop"].as_table(), "loop", source);
+    r.number("rate", l.rate);
+    r.integer("priority", l.priority, 0, 99);
+    r.integer("cpu", l.cpu, -1, 1023);
+    r.number("read_timeout", l.read_timeout);
+    r.number("duration", l.duration);
+    r.boolean("lock_memory", l.lock_memory);
+    r.boolean("dma_latency", l.dma_latency);
+    r.reject_unknown();
+  }
+  {
+    BusConfig& b = c.bus;
+    TableReader r(root["bus"].as_table(), "bus", source);
+    r.text("interface", b.interface);
+    std::int64_t host = b.host_id, drops = b.max_consecutive_tx_drops;
+    r.integer64("host_id", host, 0, 0x7FF);
+    r.integer64("max_consecutive_tx_drops", drops, 1, 1000);
+    b.host_id = static_cast<std::uint32_t>(host);
+    b.max_consecutive_tx_drops = static_cast<std::uint32_t>(drops);
+    r.reject_unknown();
+  }
+  if (const toml::array* joints = root["joints"].as_array()) {
+    if (joints->size() != kFwJoints)
+      throw ConfigError(source, "joints", std::to_string(joints->size()) + " [[joints]] tables",
+                        "exactly " + std::to_string(kFwJoints) + " [[joints]] tables (the controller is two-link)");
+    for (std::size_t j = 0; j < kFwJoints; ++j) read_joint((*joints)[j].as_table(), j, source, c.joints[j]);
+  }
+  {
+    SafetyConfig& s = c.safety;
+    TableReader r(root["safety"].as_table(), "safety", source);
+    r.integer("stale_ticks", s.stale_ticks, 1, 1000);
+    r.integer("overrun_budget", s.overrun_budget, 0, 1000000);
+    r.number("overrun_window", s.overrun_window);
+    r.choice("on_safe_stop", s.on_safe_stop, {{"exit", OnSafeStop::exit}, {"hold", OnSafeStop::hold}});
+    r.number("enable_timeout", s.enable_timeout);
+    r.number("disable_timeout", s.disable_timeout);
+    r.reject_unknown();
+  }
+  {
+    TelemetryConfig& t = c.telemetry;
+    TableReader r(root["telemetry"].as_table(), "telemetry", source);
+    r.text("csv", t.csv);
+    r.integer("decimation", t.decimation, 1, 1000000);
+    r.boolean("status", t.status);
+    r.reject_unknown();
+  }
+  {
+    WeightsConfig& w = c.weights;
+    TableReader r(root["weights"].as_table(), "weights", source);
+    r.text("initial", w.initial);
+    r.text("save", w.save);
+    r.number("init_bound", w.init_bound);
+    std::int64_t seed = 0;
+    r.integer64("seed", seed, 0, INT64_MAX);
+    w.seed = static_cast<std::uint64_t>(seed);
+    r.reject_unknown();
+  }
+  validate(c, source);
+  return c;
+}
+
+FwConfig load_fw_config(const std::filesystem::path& file) {
+  return parse_fw_config(read_text_file(file), file.string());
+}
+
+void validate(const FwConfig& c, const std::string& source) {
+  validate(c.runtime, source);
+  const LoopConfig& l = c.loop;
+  require(std::isfinite(l.rate) && l.rate >= 1.0 && l.rate <= 20000.0, source, "loop.rate", l.rate,
+          "a number in [1, 20000] [Hz]");
+  if (l.priority < 0 || l.priority > 99) bad(source, "loop.priority", l.priority, "an integer in [0, 99]");
+  if (l.cpu < -1 || l.cpu > 1023) bad(source, "loop.cpu", l.cpu, "an integer in [-1, 1023]");
+  require(std::isfinite(l.read_timeout) && l.read_timeout >= 0.0 && l.read_timeout <= 0.9, source,
+          "loop.read_timeout", l.read_timeout, "a number in [0, 0.9] (fraction of the period)");
+  require(std::isfinite(l.duration) && l.duration >= 0.0 && l.duration <= 1e7, source, "loop.duration",
+          l.duration, "a number in [0, 1e7] [s] (0 = until SIGINT/SIGTERM)");
+
+  const BusConfig& b = c.bus;
+  if (b.interface.empty() || b.interface.size() > 15)
+    throw ConfigError(source, "bus.interface", '"' + b.interface + '"',
+                      "\"sim\" or a SocketCAN interface name of 1 to 15 characters");
+
+  for (std::size_t j = 0; j < kFwJoints; ++j) {
+    const JointConfig& jc = c.joints[j];
+    const std::string k = "joints[" + std::to_string(j) + "].";
+    if (jc.name.empty()) throw ConfigError(source, k + "name", "\"\"", "a non-empty name");
+    if (j > 0 && jc.name == c.joints[0].name)
+      throw ConfigError(source, k + "name", '"' + jc.name + '"', "a name no other joint has");
+    require(jc.sign == 1.0 || jc.sign == -1.0, source, k + "sign", jc.sign, "1 or -1");
+    require(finite_positive(jc.gear_ratio), source, k + "gear_ratio", jc.gear_ratio, "a finite number > 0");
+    require(std::isfinite(jc.zero_offset), source, k + "zero_offset", jc.zero_offset, "a finite number [rad]");
+    require(finite_positive(jc.torque_max), source, k + "torque_max", jc.torque_max, "a finite number > 0 [N m]");
+    require(finite_positive(jc.velocity_max), source, k + "velocity_max", jc.velocity_max,
+            "a finite number > 0 [rad/s]");
+    require(std::isfinite(jc.position_min), source, k + "position_min", jc.position_min, "a finite number [rad]");
+    require(std::isfinite(jc.position_max) && jc.position_max > jc.position_min, source, k + "position_max",
+            jc.position_max, "a finite number > position_min = " + format_double(jc.position_min) + " [rad]");
+    if (const std::string e = hal::validate_mit_limits(jc.limits); !e.empty())
+      throw ConfigError(source, k + "ranges", jc.limits_name, e);
+  }
+  if (c.joints[1].protocol != c.joints[0].protocol)
+    throw ConfigError(source, "joints[1].protocol", std::string(to_string(c.joints[1].protocol)),
+                      "the protocol of joints[0] (\"" + std::string(to_string(c.joints[0].protocol)) +
+                          "\"): one bus speaks one protocol");
+  if (!b.is_sim()) {
+    const std::string e = hal::MotorDriver::validate(motor_driver_config(c));
+    if (!e.empty()) throw ConfigError(source, "joints", "motor ids and mapping", e);
+  }
+
+  const SafetyConfig& s = c.safety;
+  if (s.stale_ticks < 1 || s.stale_ticks > 1000) bad(source, "safety.stale_ticks", s.stale_ticks, "an integer in [1, 1000]");
+  if (s.overrun_budget < 0) bad(source, "safety.overrun_budget", s.overrun_budget, "an integer in [0, 1000000]");
+  require(finite_positive(s.overrun_window) && s.overrun_window <= 3600.0, source, "safety.overrun_window",
+          s.overrun_window, "a number in (0, 3600] [s]");
+  require(finite_positive(s.enable_timeout) && s.enable_timeout <= 10.0, source, "safety.enable_timeout",
+          s.enable_timeout, "a number in (0, 10] [s]");
+  require(finite_positive(s.disable_timeout) && s.disable_timeout <= 10.0, source, "safety.disable_timeout",
+          s.disable_timeout, "a number in (0, 10] [s]");
+  if (c.telemetry.decimation < 1) bad(source, "telemetry.decimation", c.telemetry.decimation, "an integer in [1, 1000000]");
+  require(std::isfinite(c.weights.init_bound) && c.weights.init_bound >= 0.0, source, "weights.init_bound",
+          c.weights.init_bound, "a finite number >= 0");
+}
+
+hal::MotorDriverConfig motor_driver_config(const FwConfig& c) {
+  hal::MotorDriverConfig m;
+  m.protocol = c.joints[0].protocol;
+  m.joint_count = kFwJoints;
+  m.mit_host_id = c.bus.host_id;
+  m.max_consecutive_tx_drops = c.bus.max_consecutive_tx_drops;
+  for (std::size_t j = 0; j < kFwJoints; ++j) {
+    const JointConfig& jc = c.joints[j];
+    hal::JointMapping& jm = m.joints[j];
+    jm.motor_id = jc.motor_id;
+    jm.direction = jc.sign;
+    jm.gear_ratio = jc.gear_ratio;
+    jm.zero_offset = jc.zero_offset;
+    jm.torque_limit = jc.torque_max / jc.gear_ratio;
+    jm.mit_limits = jc.limits;
+  }
+  return m;
+}
+
+}  // namespace sslbpinn::firmware

@@ -1,0 +1,101 @@
+// sslbpinn-fw configuration: the example files parse, every kind of bad value is refused with key, value and range.
+#include "sslbpinn/firmware/fw_config.hpp"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace fw = sslbpinn::firmware;
+
+namespace {
+
+// Parses `text` and returns the error (fails the test when it parses).
+fw::ConfigError refused(const std::string& text) {
+  try {
+    (void)fw::parse_fw_config(text, "bad.toml");
+  } catch (const fw::ConfigError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "accepted:\n" << text;
+  return fw::ConfigError("", "", "", "");
+}
+
+const char* kTwoJoints = "[[joints]]\nname = \"a\"\n[[joints]]\nname = \"b\"\n";
+
+}  // namespace
+
+TEST(FwConfig, ExampleFilesParse) {
+  const std::string dir = SSLBPINN_FW_CONFIG_DIR;
+  const fw::FwConfig sim = fw::load_fw_config(dir + "/fw-sim.toml");
+  EXPECT_TRUE(sim.bus.is_sim());
+  EXPECT_EQ(sim.loop.rate, 1000.0);
+  EXPECT_EQ(sim.joints[1].name, "elbow");
+  EXPECT_EQ(sim.joints[0].torque_max, 60.0);
+  const fw::FwConfig mit = fw::load_fw_config(dir + "/fw-vcan-mit.toml");
+  EXPECT_EQ(mit.bus.interface, "vcan0");
+  EXPECT_EQ(mit.joints[1].motor_id, 2u);
+  EXPECT_EQ(mit.joints[1].limits_name, "custom");
+  EXPECT_EQ(mit.joints[1].limits.t_max, 18.0);
+  const fw::FwConfig od = fw::load_fw_config(dir + "/fw-can-odrive.toml");
+  EXPECT_EQ(od.joints[0].protocol, sslbpinn::hal::MotorProtocol::odrive);
+  EXPECT_EQ(od.joints[1].sign, -1.0);
+  EXPECT_EQ(od.safety.on_safe_stop, fw::OnSafeStop::hold);
+  const sslbpinn::hal::MotorDriverConfig m = fw::motor_driver_config(od);
+  EXPECT_DOUBLE_EQ(m.joints[0].torque_limit, 15.0 / 9.0);
+}
+
+TEST(FwConfig, ControllerTablesUseTheSimParser) {
+  const fw::FwConfig c = fw::parse_fw_config("[gains]\nk1 = 20.0\n[plant]\np1 = 4.0\n", "x.toml");
+  EXPECT_EQ(c.runtime.controller.gains.k1, 20.0);
+  EXPECT_EQ(c.runtime.plant.p1, 4.0);
+  const fw::ConfigError e = refused("[gains]\nk1 = -1.0\n");
+  EXPECT_EQ(e.key(), "gains.k1");
+  EXPECT_EQ(e.value(), "-1");
+  EXPECT_EQ(refused("[simulation]\nrate = 500.0\n").key(), "simulation.rate");
+}
+
+TEST(FwConfig, BadValuesNameKeyValueAndRange) {
+  struct Case {
+    std::string text, key, value, allowed_part;
+  };
+  const Case cases[] = {
+      {"[loop]\nrate = 50000.0\n", "loop.rate", "50000", "[1, 20000]"},
+      {"[loop]\nrate = \"fast\"\n", "loop.rate", "\"fast\"", "a number"},
+      {"[loop]\npriority = 120\n", "loop.priority", "120", "[0, 99]"},
+      {"[loop]\ncpu = -2\n", "loop.cpu", "-2", "[-1, 1023]"},
+      {"[loop]\nread_timeout = 1.5\n", "loop.read_timeout", "1.5", "[0, 0.9]"},
+      {"[loop]\nduration = -1.0\n", "loop.duration", "-1", "[0, 1e7]"},
+      {"[loop]\nspeed = 1\n", "loop.speed", "1", "the keys of [loop]"},
+      {"[bus]\ninterface = \"\"\n", "bus.interface", "\"\"", "1 to 15 characters"},
+      {"[bus]\nhost_id = 4096\n", "bus.host_id", "4096", "[0, 2047]"},
+      {"[safety]\nstale_ticks = 0\n", "safety.stale_ticks", "0", "[1, 1000]"},
+      {"[safety]\non_safe_stop = \"retry\"\n", "safety.on_safe_stop", "\"retry\"", "\"exit\", \"hold\""},
+      {"[safety]\noverrun_window = 0.0\n", "safety.overrun_window", "0", "(0, 3600]"},
+      {"[safety]\nenable_timeout = 20.0\n", "safety.enable_timeout", "20", "(0, 10]"},
+      {"[telemetry]\ndecimation = 0\n", "telemetry.decimation", "0", "[1, 1000000]"},
+      {"[weights]\ninit_bound = -1.0\n", "weights.init_bound", "-1", ">= 0"},
+      {"[[joints]]\nname = \"a\"\n", "joints", "1 [[joints]] tables", "exactly 2"},
+      {std::string(kTwoJoints) + "torque_max = 0.0\n", "joints[1].torque_max", "0", "> 0"},
+      {std::string(kTwoJoints) + "velocity_max = inf\n", "joints[1].velocity_max", "inf", "> 0"},
+      {std::string(kTwoJoints) + "sign = 2.0\n", "joints[1].sign", "2", "1 or -1"},
+      {std::string(kTwoJoints) + "gear_ratio = -9.0\n", "joints[1].gear_ratio", "-9", "> 0"},
+      {std::string(kTwoJoints) + "position_max = -4.0\n", "joints[1].position_max", "-4", "> position_min"},
+      {std::string(kTwoJoints) + "protocol = \"canopen\"\n", "joints[1].protocol", "\"canopen\"", "\"mit\""},
+      {std::string(kTwoJoints) + "protocol = \"odrive\"\n", "joints[1].protocol", "odrive", "joints[0]"},
+      {std::string(kTwoJoints) + "limits = \"AK99\"\n", "joints[1].limits", "\"AK99\"", "AK80-9"},
+      {"[[joints]]\nname = \"a\"\n[[joints]]\nname = \"a\"\n", "joints[1].name", "\"a\"", "no other joint"},
+      {std::string(kTwoJoints) + "[joints.ranges]\nt_min = 5.0\nt_max = 1.0\n", "joints[1].ranges", "custom", "t_min"},
+      {"[bus]\ninterface = \"vcan0\"\n[[joints]]\nname = \"a\"\nmotor_id = 1\n[[joints]]\nname = \"b\"\nmotor_id = 1\n",
+       "joints", "motor ids and mapping", "1"},
+      {"[motors]\nx = 1\n", "motors", "a table", "[loop]"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.text);
+    const fw::ConfigError e = refused(c.text);
+    EXPECT_EQ(e.file(), "bad.toml");
+    EXPECT_EQ(e.key(), c.key);
+    EXPECT_EQ(e.value(), c.value);
+    EXPECT_NE(e.allowed().find(c.allowed_part), std::string::npos) << e.allowed();
+    EXPECT_NE(std::string(e.what()).find(c.key), std::string::npos) << e.what();
+  }
+}
