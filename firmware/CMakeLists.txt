@@ -17,11 +17,24 @@ sslbpinn_warnings(sslbpinn_config)
 add_library(sslbpinn_fw STATIC
   src/fw_config.cpp
   src/safety_supervisor.cpp
-  src/loop_stats.cpp)
+  src/loop_stats.cpp
+  src/rt_setup.cpp
+  src/sim_backend.cpp
+  src/can_backend.cpp
+  src/control_loop.cpp
+  src/telemetry_writer.cpp
+  src/fw_app.cpp)
 add_library(sslbpinn::fw ALIAS sslbpinn_fw)
-target_link_libraries(sslbpinn_fw PUBLIC sslbpinn_config sslbpinn_hal
-  PRIVATE tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
+target_link_libraries(sslbpinn_fw PUBLIC sslbpinn_config sslbpinn_hal Threads::Threads
+  PRIVATE tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json CLI11::CLI11)
 sslbpinn_warnings(sslbpinn_fw)
+
+add_executable(sslbpinn-fw fw/main.cpp)
+target_link_libraries(sslbpinn-fw PRIVATE sslbpinn_fw)
+sslbpinn_warnings(sslbpinn-fw)
+if(SSLBPINN_STATIC)
+  target_link_options(sslbpinn-fw PRIVATE -static)
+endif()
 
 add_subdirectory(sim)
 

@@ -11,3 +11,5 @@ target_compile_definitions(fw_config_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJ
 sslbpinn_add_test(safety_supervisor_test SOURCES safety_supervisor_test.cpp LIBS sslbpinn_fw)
 sslbpinn_add_test(telemetry_ring_test SOURCES telemetry_ring_test.cpp LIBS sslbpinn_fw Threads::Threads)
 sslbpinn_add_test(loop_stats_test SOURCES loop_stats_test.cpp LIBS sslbpinn_fw nlohmann_json::nlohmann_json)
+sslbpinn_add_test(control_loop_test SOURCES control_loop_test.cpp LIBS sslbpinn_fw nlohmann_json::nlohmann_json)
+target_compile_definitions(control_loop_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")

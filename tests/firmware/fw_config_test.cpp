@@ -30,7 +30,7 @@ TEST(FwConfig, ExampleFilesParse) {
   EXPECT_TRUE(sim.bus.is_sim());
   EXPECT_EQ(sim.loop.rate, 1000.0);
   EXPECT_EQ(sim.joints[1].name, "elbow");
-  EXPECT_EQ(sim.joints[0].torque_max, 60.0);
+  EXPECT_EQ(sim.joints[0].torque_max, 80.0);
   const fw::FwConfig mit = fw::load_fw_config(dir + "/fw-vcan-mit.toml");
   EXPECT_EQ(mit.bus.interface, "vcan0");
   EXPECT_EQ(mit.joints[1].motor_id, 2u);

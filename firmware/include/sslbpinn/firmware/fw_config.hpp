@@ -55,7 +55,7 @@ struct JointConfig {
   double sign = 1.0;
   double gear_ratio = 1.0;
   double zero_offset = 0.0;     // [rad] motor side
-  double torque_max = 60.0;     // |tau| [N m] joint side; beyond it: safe stop
+  double torque_max = 80.0;     // |tau| [N m] joint side; beyond it: safe stop
   double velocity_max = 20.0;   // |qd| [rad/s]
   double position_min = -3.2;   // [rad]
   double position_max = 3.2;    // [rad]

@@ -1,0 +1,46 @@
+// Backend: what the control loop reads from and writes to (the in-process plant or motors on CAN).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "sslbpinn/hal/can_bus.hpp"
+#include "sslbpinn/hal/joint_actuators.hpp"
+
+namespace sslbpinn::firmware {
+
+// One tick's feedback in joint space.
+struct BackendFeedback {
+  std::array<double, 2> q{}, qd{};
+  std::uint32_t stale_mask = 0;  // bit j: joint j got no fresh feedback in this read
+  hal::BusState bus = hal::BusState::error_active;
+  bool actuator_fault = false;   // a drive fault or a stuck TX queue
+};
+
+// Per-tick calls (read, write) are noexcept, allocation-free and block only up to a deadline.
+class Backend {
+ public:
+  virtual ~Backend() = default;
+  [[nodiscard]] virtual std::string_view name() const noexcept = 0;
+  // Not per tick: block up to the deadline.
+  virtual hal::ActuatorStatus enable(std::int64_t deadline_ns) noexcept = 0;
+  virtual hal::ActuatorStatus disable(std::int64_t deadline_ns) noexcept = 0;
+  // Collects the replies (waiting at most until deadline_ns) into `out`.
+  virtual void read(std::int64_t deadline_ns, BackendFeedback& out) noexcept = 0;
+  // Sends this tick's torques; dt [s] is the time until the next tick (the sim plant integrates it).
+  virtual void write(const std::array<double, 2>& tau, double dt) noexcept = 0;
+  // After a stop for a bus reason: drop whatever still waits in the interface's TX queue, so no
+  // stale command reaches the motors later (CAN.md section 3). Returns what was done.
+  virtual std::string flush_tx_queue() { return "nothing queued"; }
+  // key=value counters for the exit summary.
+  [[nodiscard]] virtual std::string summary() const = 0;
+
+ protected:
+  Backend() = default;
+  Backend(const Backend&) = default;
+  Backend& operator=(const Backend&) = default;
+};
+
+}  // namespace sslbpinn::firmware

@@ -1,0 +1,41 @@
+// CanBackend: the joints as MIT or ODrive drives through hal::MotorDriver over any hal::CanBus.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "sslbpinn/firmware/backend.hpp"
+#include "sslbpinn/firmware/fw_config.hpp"
+#include "sslbpinn/hal/motor_driver.hpp"
+#include "sslbpinn/hal/result.hpp"
+
+namespace sslbpinn::firmware {
+
+class CanBackend final : public Backend {
+ public:
+  // `bus` must outlive the backend. `ifname` names the SocketCAN interface whose TX queue
+  // flush_tx_queue() drops (empty for an in-process bus). Fails with the driver's message.
+  [[nodiscard]] static hal::Result<std::unique_ptr<CanBackend>> create(hal::CanBus& bus, const FwConfig& config,
+                                                                        std::string ifname);
+
+  [[nodiscard]] std::string_view name() const noexcept override { return "can"; }
+  hal::ActuatorStatus enable(std::int64_t deadline_ns) noexcept override { return driver_.enable(deadline_ns); }
+  hal::ActuatorStatus disable(std::int64_t deadline_ns) noexcept override { return driver_.disable(deadline_ns); }
+  void read(std::int64_t deadline_ns, BackendFeedback& out) noexcept override;
+  void write(const std::array<double, 2>& tau, double dt) noexcept override;
+  // Link down and up (SIOCSIFFLAGS): the kernel frees the interface's queue. Needs CAP_NET_ADMIN;
+  // without it the text says so and how to do it by hand.
+  std::string flush_tx_queue() override;
+  [[nodiscard]] std::string summary() const override;
+  [[nodiscard]] const hal::MotorDriver& driver() const noexcept { return driver_; }
+
+ private:
+  CanBackend(hal::CanBus& bus, hal::MotorDriver driver, std::string ifname)
+      : bus_(&bus), driver_(std::move(driver)), ifname_(std::move(ifname)) {}
+  hal::CanBus* bus_;
+  hal::MotorDriver driver_;
+  std::string ifname_;
+  bool fault_ = false;  // latched tx_queue_stuck / drive_fault
+};
+
+}  // namespace sslbpinn::firmware

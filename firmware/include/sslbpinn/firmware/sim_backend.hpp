@@ -1,0 +1,33 @@
+// SimBackend: the in-process plant (RigidBodySim of the two-link arm), stepped with tau after each write.
+#pragma once
+
+#include <memory>
+
+#include "sslbpinn/firmware/backend.hpp"
+#include "sslbpinn/firmware/fw_config.hpp"
+
+namespace sslbpinn::firmware {
+
+class SimBackend final : public Backend {
+ public:
+  explicit SimBackend(const FwConfig& config);
+  ~SimBackend() override;
+  SimBackend(const SimBackend&) = delete;
+  SimBackend& operator=(const SimBackend&) = delete;
+
+  [[nodiscard]] std::string_view name() const noexcept override { return "sim"; }
+  hal::ActuatorStatus enable(std::int64_t) noexcept override;
+  hal::ActuatorStatus disable(std::int64_t) noexcept override;
+  void read(std::int64_t deadline_ns, BackendFeedback& out) noexcept override;
+  void write(const std::array<double, 2>& tau, double dt) noexcept override;
+  [[nodiscard]] std::string summary() const override;
+
+  // The true plant state (no measurement noise).
+  [[nodiscard]] std::array<double, 2> true_q() const noexcept;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace sslbpinn::firmware

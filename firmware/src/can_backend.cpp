@@ -1,0 +1,79 @@
+// MotorDriver over a CanBus behind the Backend interface (see can_backend.hpp).
+#include "sslbpinn/firmware/can_backend.hpp"
+
+#include <cerrno>
+#include <cstring>
+
+#include <net/if.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+namespace sslbpinn::firmware {
+
+hal::Result<std::unique_ptr<CanBackend>> CanBackend::create(hal::CanBus& bus, const FwConfig& config,
+                                                             std::string ifname) {
+  hal::Result<hal::MotorDriver> d = hal::MotorDriver::create(bus, motor_driver_config(config));
+  if (!d) return d.error();
+  return std::unique_ptr<CanBackend>(new CanBackend(bus, std::move(d).value(), std::move(ifname)));
+}
+
+void CanBackend::read(std::int64_t deadline_ns, BackendFeedback& out) noexcept {
+  const hal::ActuatorStatus st = driver_.read_until(deadline_ns);
+  if (st.error == hal::ActuatorError::drive_fault) fault_ = true;
+  for (std::size_t j = 0; j < 2; ++j) {
+    const hal::JointFeedback& f = driver_.feedback(j);
+    out.q[j] = f.position;
+    out.qd[j] = f.velocity;
+  }
+  out.stale_mask = driver_.stale_mask();
+  out.bus = bus_->state();
+  out.actuator_fault = fault_;
+}
+
+void CanBackend::write(const std::array<double, 2>& tau, double) noexcept {
+  driver_.command_torque(std::span<const double>(tau.data(), tau.size()));
+  const hal::ActuatorStatus st = driver_.write();
+  if (st.error == hal::ActuatorError::tx_queue_stuck || st.error == hal::ActuatorError::bus_off) fault_ = true;
+}
+
+std::string CanBackend::flush_tx_queue() {
+  if (ifname_.empty()) return "in-process bus: no interface queue to flush";
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  const auto fail = [&](const char* step) {
+    const std::string msg = std::string("warning: could not flush the TX queue of ") + ifname_ + " (" + step +
+                            ": " + std::strerror(errno) + "); before re-enabling run: ip link set " + ifname_ +
+                            " down && ip link set " + ifname_ + " up";
+    if (fd >= 0) ::close(fd);
+    return msg;
+  };
+  if (fd < 0) return fail("socket");
+  ifreq ifr{};
+  std::strncpy(ifr.ifr_name, ifname_.c_str(), IFNAMSIZ - 1);
+  if (::ioctl(fd, SIOCGIFFLAGS, &ifr) < 0) return fail("SIOCGIFFLAGS");
+  const short up = ifr.ifr_flags;
+  ifr.ifr_flags = static_cast<short>(up & ~IFF_UP);
+  if (::ioctl(fd, SIOCSIFFLAGS, &ifr) < 0) return fail("link down");
+  ifr.ifr_flags = up;
+  if (::ioctl(fd, SIOCSIFFLAGS, &ifr) < 0) return fail("link up");
+  ::close(fd);
+  return "flushed the TX queue of " + ifname_ + " (link down/up)";
+}
+
+std::string CanBackend::summary() const {
+  const hal::ActuatorCounters& c = driver_.counters();
+  const hal::CanCounters b = bus_->counters();
+  std::string s;
+  const auto kv = [&s](const char* k, std::uint64_t v) { s += std::string(k) + "=" + std::to_string(v) + "\n"; };
+  kv("can.commands_sent", c.commands_sent);
+  kv("can.replies", c.replies);
+  kv("can.missing_replies", c.missing_replies);
+  kv("can.tx_queue_full", c.tx_queue_full);
+  kv("can.command_clamped", c.command_clamped);
+  kv("can.drive_faults", c.drive_faults);
+  kv("can.bus_error_frames", b.error_frames);
+  kv("can.bus_rx_overflow", b.rx_overflow);
+  return s;
+}
+
+}  // namespace sslbpinn::firmware

@@ -1,0 +1,206 @@
+// sslbpinn-fw: command line, real-time set-up, the loop over the chosen backend, statistics and exit code.
+#include "sslbpinn/firmware/fw_app.hpp"
+
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <random>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "sslbpinn/firmware/can_backend.hpp"
+#include "sslbpinn/firmware/control_loop.hpp"
+#include "sslbpinn/firmware/rt_setup.hpp"
+#include "sslbpinn/firmware/sim_backend.hpp"
+#include "sslbpinn/firmware/telemetry_writer.hpp"
+#include "sslbpinn/hal/socketcan_bus.hpp"
+
+namespace sslbpinn::firmware {
+namespace {
+
+LoopRequests* g_requests = nullptr;
+
+extern "C" void on_stop_signal(int) {
+  if (g_requests != nullptr) g_requests->stop.store(true);
+}
+extern "C" void on_reenable_signal(int) {
+  if (g_requests != nullptr) g_requests->reenable.store(true);
+}
+
+// U(-b, b) from std::mt19937_64(seed) in the order M, C, F, G: sslbpinn-sim's initial weights.
+WeightSet random_weights(std::uint64_t seed, double bound, const WeightCounts& n, bool gravity_net) {
+  std::mt19937_64 rng(seed);
+  const auto draw = [&](std::size_t k) {
+    std::vector<double> v(k);
+    for (double& x : v) x = -bound + 2.0 * bound * (static_cast<double>(rng() >> 11) * 0x1.0p-53);
+    return v;
+  };
+  WeightSet w;
+  w.M = draw(n.M);
+  w.C = draw(n.C);
+  w.F = draw(n.F);
+  w.G = draw(n.G == 0 ? 21 : n.G);  // always drawn, as sslbpinn-sim does, so M, C, F match it
+  if (!gravity_net) w.G.clear();
+  return w;
+}
+
+int exit_code(const SafetySupervisor& s) {
+  if (s.state() == SupervisorState::fault) return kExitFault;
+  const StopReason r = s.reason();
+  if (r == StopReason::signal || r == StopReason::shutdown) return kExitOk;
+  return kExitSafeStop;
+}
+
+}  // namespace
+
+int run_fw(int argc, char** argv) {
+  CLI::App app{"sslbpinn-fw: the SS-LbPINN controller in a real-time loop (in-process plant or CAN motors)"};
+  std::string config_file, bus, csv, stats_json_file, weights_in, weights_out;
+  double duration = -1.0, rate = -1.0;
+  bool no_rt = false, quiet = false;
+  app.add_option("--config", config_file, "firmware TOML file (firmware/config/fw-*.toml); default: built-in defaults");
+  app.add_option("--bus", bus, "sim | can:IFACE (e.g. can:vcan0, can:can0); overrides bus.interface");
+  app.add_option("--duration", duration, "stop by itself after S seconds (loop.duration; 0 = until SIGINT/SIGTERM)");
+  app.add_option("--rate", rate, "loop rate [Hz] (loop.rate)");
+  app.add_option("--csv", csv, "per-tick CSV (telemetry.csv)");
+  app.add_option("--stats-json", stats_json_file, "loop statistics as JSON at exit");
+  app.add_option("--weights-in", weights_in, "initial weights (weights.initial)");
+  app.add_option("--weights-out", weights_out, "save the learned weights at shutdown (weights.save)");
+  app.add_flag("--no-rt", no_rt, "skip mlockall, SCHED_FIFO, affinity and cpu_dma_latency");
+  app.add_flag("--quiet", quiet, "no status line");
+  app.footer(
+      "Signals: SIGINT/SIGTERM stop (zero torque, then disable); SIGUSR1 re-enables after a safe stop when\n"
+      "safety.on_safe_stop = \"hold\". Exit codes: 0 stopped by --duration or a signal, 1 runtime error\n"
+      "(bus, files), 2 bad input, 3 safe stop for a fault, 4 fault (the drives did not confirm the stop).");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kExitOk : kExitBadInput;
+  }
+
+  FwConfig cfg;
+  try {
+    if (!config_file.empty()) cfg = load_fw_config(config_file);
+    const std::string src = config_file.empty() ? "command line" : config_file;
+    if (!bus.empty()) {
+      if (bus == "sim") {
+        cfg.bus.interface = "sim";
+      } else if (bus.rfind("can:", 0) == 0 && bus.size() > 4) {
+        cfg.bus.interface = bus.substr(4);
+      } else {
+        throw ConfigError("command line", "--bus", bus, "sim or can:IFACE (can:vcan0, can:can0)");
+      }
+    }
+    if (duration >= 0.0) cfg.loop.duration = duration;
+    if (rate >= 0.0) cfg.loop.rate = rate;
+    if (!csv.empty()) cfg.telemetry.csv = csv;
+    if (!weights_in.empty()) cfg.weights.initial = weights_in;
+    if (!weights_out.empty()) cfg.weights.save = weights_out;
+    if (quiet) cfg.telemetry.status = false;
+    validate(cfg, src + " with the command line");
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "sslbpinn-fw: %s\n", e.what());
+    return kExitBadInput;
+  }
+
+  std::optional<hal::SocketCanBus> socket_bus;
+  std::unique_ptr<Backend> backend;
+  if (cfg.bus.is_sim()) {
+    backend = std::make_unique<SimBackend>(cfg);
+  } else {
+    std::array<canid_t, hal::MotorDriver::kMaxReplyIds> ids{};
+    const std::size_t n = hal::MotorDriver::expected_reply_ids(motor_driver_config(cfg), ids);
+    hal::Result<hal::SocketCanBus> opened =
+        hal::SocketCanBus::open(cfg.bus.interface, std::span<const canid_t>(ids.data(), n));
+    if (!opened) {
+      std::fprintf(stderr, "sslbpinn-fw: %s\n", opened.error().message.c_str());
+      return kExitRuntime;
+    }
+    socket_bus.emplace(std::move(opened).value());
+    hal::Result<std::unique_ptr<CanBackend>> cb = CanBackend::create(*socket_bus, cfg, cfg.bus.interface);
+    if (!cb) {
+      std::fprintf(stderr, "sslbpinn-fw: %s\n", cb.error().message.c_str());
+      return kExitBadInput;
+    }
+    backend = std::move(cb).value();
+  }
+
+  hal::MonotonicClock clock;
+  auto loop = std::make_unique<ControlLoop>(cfg, *backend, clock);
+  try {
+    const WeightCounts counts = loop->weight_counts();
+    loop->set_weights(cfg.weights.initial.empty()
+                          ? random_weights(cfg.weights.seed, cfg.weights.init_bound, counts,
+                                           cfg.runtime.controller.gravity_net)
+                          : read_weights(cfg.weights.initial, counts));
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "sslbpinn-fw: %s\n", e.what());
+    return kExitBadInput;
+  }
+
+  std::unique_ptr<TelemetryWriter> writer;
+  try {
+    writer = std::make_unique<TelemetryWriter>(cfg, *loop, stderr);
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "sslbpinn-fw: %s\n", e.what());
+    return kExitRuntime;
+  }
+  // Started before the real-time set-up, so it keeps the default scheduling policy.
+  writer->start();
+
+  std::fprintf(stderr, "sslbpinn-fw: bus %s, %.0f Hz, duration %s\n", cfg.bus.interface.c_str(), cfg.loop.rate,
+               cfg.loop.duration > 0.0 ? (std::to_string(cfg.loop.duration) + " s").c_str() : "until SIGINT/SIGTERM");
+  RtSetup rt;
+  if (!no_rt) std::fputs(format_steps(rt.apply(cfg.loop)).c_str(), stderr);
+
+  LoopRequests requests;
+  g_requests = &requests;
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+  std::signal(SIGUSR1, on_reenable_signal);
+
+  if (loop->enable()) loop->run(requests);
+  loop->finish_safe_stop();
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  g_requests = nullptr;
+  writer->stop();
+
+  const SafetySupervisor& sup = loop->supervisor();
+  std::fputs(loop->stop_log().c_str(), stderr);
+  std::fputs(stats_text(loop->stats()).c_str(), stderr);
+  std::fprintf(stderr, "supervisor: %s (%s)  rms |e| %.5f rad  telemetry dropped %llu\n%s",
+               to_string(sup.state()).data(), to_string(sup.reason()).data(), writer->rms_tracking_error(),
+               static_cast<unsigned long long>(loop->ticks().dropped()), backend->summary().c_str());
+  int code = exit_code(sup);
+  if (!stats_json_file.empty()) {
+    char extra[256];
+    std::snprintf(extra, sizeof extra, "\"bus\": \"%s\", \"rate_hz\": %.17g, \"rms_e\": %.17g, \"telemetry_dropped\": %llu",
+                  cfg.bus.interface.c_str(), cfg.loop.rate,
+                  std::isfinite(writer->rms_tracking_error()) ? writer->rms_tracking_error() : -1.0,
+                  static_cast<unsigned long long>(loop->ticks().dropped()));
+    std::ofstream out(stats_json_file);
+    out << stats_json(loop->stats(), to_string(sup.state()), to_string(sup.reason()), extra);
+    if (!out) {
+      std::fprintf(stderr, "sslbpinn-fw: cannot write --stats-json %s\n", stats_json_file.c_str());
+      code = code == kExitOk ? kExitRuntime : code;
+    }
+  }
+  if (!cfg.weights.save.empty()) {
+    try {
+      write_weights(cfg.weights.save, loop->weights(),
+                    "learned by sslbpinn-fw over " + std::to_string(loop->tick_count()) + " ticks");
+      std::fprintf(stderr, "sslbpinn-fw: weights saved to %s\n", cfg.weights.save.c_str());
+    } catch (const ConfigError& e) {
+      std::fprintf(stderr, "sslbpinn-fw: %s\n", e.what());
+      code = code == kExitOk ? kExitRuntime : code;
+    }
+  }
+  return code;
+}
+
+}  // namespace sslbpinn::firmware

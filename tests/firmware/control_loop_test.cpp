@@ -1,0 +1,156 @@
+// The control loop over the sim backend: real-time runs at 1 and 10 kHz, no allocation per tick, weights saved and reloaded.
+// The replaced operator new/delete below are a malloc/free pair; GCC cannot see that through inlining.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
+#include "sslbpinn/firmware/control_loop.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <cstdlib>
+#include <filesystem>
+#include <new>
+
+#include "sslbpinn/firmware/sim_backend.hpp"
+#include "sslbpinn/firmware/telemetry_writer.hpp"
+#include "sslbpinn/firmware/weights_file.hpp"
+
+namespace fw = sslbpinn::firmware;
+
+namespace {
+std::atomic<long> g_news{0};
+}  // namespace
+
+// Counting global operator new: the real-time tick must never get here.
+void* operator new(std::size_t n) {
+  g_news.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+
+fw::FwConfig sim_config(double rate, double duration) {
+  fw::FwConfig c = fw::load_fw_config(std::string(SSLBPINN_FW_CONFIG_DIR) + "/fw-sim.toml");
+  c.loop.rate = rate;
+  c.loop.duration = duration;
+  c.telemetry.status = false;
+  c.safety.overrun_budget = 1000000;  // a shared CI machine without SCHED_FIFO is late now and then
+  return c;
+}
+
+fw::WeightSet uniform_weights(const fw::WeightCounts& n, double v) {
+  fw::WeightSet w;
+  for (auto* a : {&w.M, &w.C, &w.F}) a->clear();
+  for (std::size_t i = 0; i < n.M; ++i) w.M.push_back(v * std::sin(double(i)));
+  for (std::size_t i = 0; i < n.C; ++i) w.C.push_back(v * std::cos(double(i)));
+  for (std::size_t i = 0; i < n.F; ++i) w.F.push_back(v * std::sin(0.5 * double(i)));
+  return w;
+}
+
+struct RunResult {
+  std::uint64_t ticks, skipped;
+  double rms_e;
+  nlohmann::json stats;
+  fw::StopReason reason;
+};
+
+RunResult run_sim(double rate, double duration) {
+  const fw::FwConfig cfg = sim_config(rate, duration);
+  fw::SimBackend backend(cfg);
+  sslbpinn::hal::MonotonicClock clock;
+  auto loop = std::make_unique<fw::ControlLoop>(cfg, backend, clock);
+  loop->set_weights(uniform_weights(loop->weight_counts(), 0.5));
+  fw::TelemetryWriter writer(cfg, *loop, nullptr);
+  writer.start();
+  fw::LoopRequests rq;
+  EXPECT_TRUE(loop->enable());
+  loop->run(rq);
+  writer.stop();
+  const fw::SafetySupervisor& s = loop->supervisor();
+  return {loop->stats().ticks.load(), loop->stats().skipped_periods.load(), writer.rms_tracking_error(),
+          nlohmann::json::parse(fw::stats_json(loop->stats(), fw::to_string(s.state()), fw::to_string(s.reason()))),
+          s.reason()};
+}
+
+}  // namespace
+
+TEST(ControlLoop, SimTwoSecondsAt1kHz) {
+  const RunResult r = run_sim(1000.0, 2.0);
+  EXPECT_EQ(r.reason, fw::StopReason::shutdown);
+  // Every period is either a tick or a skipped deadline.
+  EXPECT_NEAR(static_cast<double>(r.ticks + r.skipped), 2000.0, 2.0);
+  EXPECT_GT(r.ticks, 1500u);
+  EXPECT_LT(r.rms_e, 0.15) << "rms |e| over the run";
+  for (const char* k : {"ticks", "overruns", "latency_us", "compute_us", "supervisor_state", "safe_stop_reason"})
+    EXPECT_TRUE(r.stats.contains(k)) << k;
+  for (const char* k : {"p50", "p99", "max"}) {
+    EXPECT_TRUE(r.stats["latency_us"].contains(k)) << k;
+    EXPECT_TRUE(r.stats["compute_us"].contains(k)) << k;
+  }
+  EXPECT_EQ(r.stats["ticks"], r.ticks);
+  EXPECT_EQ(r.stats["supervisor_state"], "safe-stop");
+  EXPECT_EQ(r.stats["safe_stop_reason"], "shutdown");
+  EXPECT_GE(r.stats["latency_us"]["max"].get<double>(), r.stats["latency_us"]["p50"].get<double>());
+}
+
+TEST(ControlLoop, SimHalfASecondAt10kHz) {
+  const RunResult r = run_sim(10000.0, 0.5);
+  EXPECT_EQ(r.reason, fw::StopReason::shutdown);
+  EXPECT_NEAR(static_cast<double>(r.ticks + r.skipped), 5000.0, 2.0);
+  EXPECT_GT(r.ticks, 2500u);
+  EXPECT_LT(r.rms_e, 0.35);
+  EXPECT_LT(r.stats["compute_us"]["p50"].get<double>(), 100.0);  // the period
+}
+
+TEST(ControlLoop, TickAllocatesNothing) {
+  const fw::FwConfig cfg = sim_config(1000.0, 0.0);
+  fw::SimBackend backend(cfg);
+  sslbpinn::hal::MonotonicClock clock;
+  auto loop = std::make_unique<fw::ControlLoop>(cfg, backend, clock);
+  loop->set_weights(uniform_weights(loop->weight_counts(), 0.5));
+  ASSERT_TRUE(loop->enable());
+  const long before = g_news.load();
+  std::int64_t deadline = clock.now_ns();
+  for (int i = 0; i < 3000; ++i) {  // more than the ring holds: full-ring drops included
+    loop->tick(deadline, deadline + 1000, 1, false);
+    deadline += loop->period_ns();
+  }
+  EXPECT_EQ(g_news.load() - before, 0);
+  EXPECT_EQ(loop->tick_count(), 3000);
+  EXPECT_EQ(loop->supervisor().state(), fw::SupervisorState::running);
+  // A signal on the next tick: safe-stop, zero torque, and the stop actions.
+  loop->tick(deadline, deadline, 1, true);
+  EXPECT_EQ(g_news.load() - before, 0);
+  EXPECT_EQ(loop->supervisor().reason(), fw::StopReason::signal);
+  EXPECT_TRUE(loop->stop_pending());
+  loop->finish_safe_stop();
+  EXPECT_EQ(loop->supervisor().state(), fw::SupervisorState::safe_stop);
+}
+
+TEST(ControlLoop, WeightsSavedAtShutdownReload) {
+  const fw::FwConfig cfg = sim_config(1000.0, 0.0);
+  fw::SimBackend backend(cfg);
+  sslbpinn::hal::MonotonicClock clock;
+  auto loop = std::make_unique<fw::ControlLoop>(cfg, backend, clock);
+  const fw::WeightSet initial = uniform_weights(loop->weight_counts(), 0.5);
+  loop->set_weights(initial);
+  ASSERT_TRUE(loop->enable());
+  std::int64_t deadline = clock.now_ns();
+  for (int i = 0; i < 500; ++i, deadline += loop->period_ns()) loop->tick(deadline, deadline, 1, false);
+  const fw::WeightSet learned = loop->weights();
+  EXPECT_NE(learned.M, initial.M);  // adaptation moved them
+  const auto file = std::filesystem::temp_directory_path() / "sslbpinn_fw_weights_test.toml";
+  fw::write_weights(file, learned, "test");
+  const fw::WeightSet back = fw::read_weights(file, loop->weight_counts());
+  std::filesystem::remove(file);
+  auto again = std::make_unique<fw::ControlLoop>(cfg, backend, clock);
+  again->set_weights(back);
+  const fw::WeightSet reloaded = again->weights();
+  EXPECT_EQ(reloaded.M, learned.M);
+  EXPECT_EQ(reloaded.C, learned.C);
+  EXPECT_EQ(reloaded.F, learned.F);
+}
