@@ -54,7 +54,8 @@ bool SafetySupervisor::go(SupervisorState to, StopReason why, int joint, std::in
   std::vsnprintf(last_.detail.data(), last_.detail.size(), fmt, ap);
   va_end(ap);
   state_ = to;
-  if (to == SupervisorState::safe_stop || to == SupervisorState::fault) reason_ = why;
+  // A fault after a stop keeps the stop's reason (what went wrong first); the transition names both.
+  if (to == SupervisorState::safe_stop || (to == SupervisorState::fault && reason_ == StopReason::none)) reason_ = why;
   ++transitions_;
   return true;
 }

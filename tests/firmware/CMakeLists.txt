@@ -13,3 +13,5 @@ sslbpinn_add_test(telemetry_ring_test SOURCES telemetry_ring_test.cpp LIBS sslbp
 sslbpinn_add_test(loop_stats_test SOURCES loop_stats_test.cpp LIBS sslbpinn_fw nlohmann_json::nlohmann_json)
 sslbpinn_add_test(control_loop_test SOURCES control_loop_test.cpp LIBS sslbpinn_fw nlohmann_json::nlohmann_json)
 target_compile_definitions(control_loop_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
+sslbpinn_add_test(can_backend_test SOURCES can_backend_test.cpp LIBS sslbpinn_fw sslbpinn_can_plant)
+target_compile_definitions(can_backend_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")

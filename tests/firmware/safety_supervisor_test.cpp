@@ -195,7 +195,8 @@ TEST(SafetySupervisor, DisableFailureIsAFault) {
   s.stop(StopReason::stale_feedback, 5, "test");
   s.disable_result(false, 6, "joint 0 did not confirm idle");
   EXPECT_EQ(s.state(), SupervisorState::fault);
-  EXPECT_EQ(s.reason(), StopReason::disable_failed);
+  EXPECT_EQ(s.reason(), StopReason::stale_feedback);  // the first cause is kept
+  EXPECT_EQ(s.last_transition().reason, StopReason::disable_failed);
   EXPECT_EQ(s.last_transition().text(), "after stale feedback: joint 0 did not confirm idle");
   EXPECT_FALSE(s.request_reenable(7));
   EXPECT_FALSE(s.stop(StopReason::signal, 8, "x"));

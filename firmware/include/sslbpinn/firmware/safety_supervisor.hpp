@@ -76,7 +76,8 @@ class SafetySupervisor {
   explicit SafetySupervisor(const Limits& limits) noexcept : limits_(limits) {}
 
   [[nodiscard]] SupervisorState state() const noexcept { return state_; }
-  [[nodiscard]] StopReason reason() const noexcept { return reason_; }  // of the last safe-stop/fault
+  // Why the last safe-stop happened (kept when a failed disable then makes it a fault).
+  [[nodiscard]] StopReason reason() const noexcept { return reason_; }
   [[nodiscard]] const Transition& last_transition() const noexcept { return last_; }
   [[nodiscard]] std::uint64_t transitions() const noexcept { return transitions_; }
   // True only in running: the loop sends the controller's torque; otherwise zero.
