@@ -36,6 +36,11 @@ if(SSLBPINN_STATIC)
   target_link_options(sslbpinn-fw PRIVATE -static)
 endif()
 
+# The timing comparison with cyclictest (rt-tests); run by hand, not in CI.
+add_custom_target(fw-bench-cyclictest
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench/loop_vs_cyclictest.sh $<TARGET_FILE:sslbpinn-fw> 10000 80 1000
+  DEPENDS sslbpinn-fw USES_TERMINAL)
+
 add_subdirectory(sim)
 
 # The README's main command (cmake --workflow --preset demo): the full default run with plots.
