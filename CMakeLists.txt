@@ -16,7 +16,11 @@ option(SSLBPINN_STATIC "Link executables statically (for the HIL initramfs and t
 include(cmake/Warnings.cmake)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(tomlplusplus REQUIRED)
+if(CMAKE_CROSSCOMPILING)
+  include(cmake/CrossDeps.cmake)  # header-only toml++, host headers without /usr/include
+else()
+  find_package(tomlplusplus REQUIRED)
+endif()
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 

@@ -1,5 +1,23 @@
 # Unit, closed-loop and HIL tests (GoogleTest, run by ctest) and the Catch2 benchmarks.
-find_package(GTest REQUIRED)
+if(CMAKE_CROSSCOMPILING)
+  # Debian's libgtest-dev has libraries for the build machine only: build GoogleTest for the
+  # target from the sources of the googletest package.
+  set(SSLBPINN_GTEST_SOURCE_DIR /usr/src/googletest CACHE PATH "GoogleTest sources for cross builds")
+  if(NOT EXISTS ${SSLBPINN_GTEST_SOURCE_DIR}/CMakeLists.txt)
+    message(FATAL_ERROR "cross build: GoogleTest sources not found in ${SSLBPINN_GTEST_SOURCE_DIR} "
+                        "(apt-get install googletest)")
+  endif()
+  set(BUILD_GMOCK OFF CACHE BOOL "" FORCE)
+  set(INSTALL_GTEST OFF CACHE BOOL "" FORCE)
+  add_subdirectory(${SSLBPINN_GTEST_SOURCE_DIR} ${CMAKE_BINARY_DIR}/googletest EXCLUDE_FROM_ALL SYSTEM)
+  foreach(t gtest gtest_main)
+    if(NOT TARGET GTest::${t})
+      add_library(GTest::${t} ALIAS ${t})
+    endif()
+  endforeach()
+else()
+  find_package(GTest REQUIRED)
+endif()
 find_package(nlohmann_json REQUIRED)
 include(GoogleTest)
 
