@@ -46,3 +46,6 @@ if(SSLBPINN_BUILD_TESTS OR SSLBPINN_BUILD_BENCHMARKS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# Last, so that it sees the targets of every directory (sslbpinn-fw among them).
+include(cmake/Install.cmake)

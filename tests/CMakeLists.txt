@@ -42,7 +42,7 @@ function(sslbpinn_add_test name)
 endfunction()
 
 if(SSLBPINN_BUILD_TESTS)
-  foreach(layer core sim_hal hal firmware hil)
+  foreach(layer core sim_hal hal firmware hil deploy)
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/CMakeLists.txt)
       add_subdirectory(${layer})
     endif()
