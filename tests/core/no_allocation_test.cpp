@@ -13,6 +13,9 @@ namespace {
 std::atomic<long> g_allocations{0};
 }
 
+// The replacement pair below is malloc/free underneath; GCC cannot see that once it inlines them.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
 void* operator new(std::size_t n) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n ? n : 1)) return p;

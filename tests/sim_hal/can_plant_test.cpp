@@ -236,6 +236,9 @@ TEST(CanPlant, RealtimeMitWatchdogZeroesTheTorqueWhenCommandsStop) {
 
 TEST(CanPlant, RealtimeOdriveWatchdogRaisesTheAxisError) {
   sim::CanPlantConfig pc = plant_config(MotorProtocol::odrive, false);
+  // enable() runs on real time: a watchdog far above a loaded machine's scheduling stalls keeps
+  // it from tripping there; the expiry itself is then provoked in the test's own time.
+  pc.watchdog_ms = 500;
   Rig rig(MotorProtocol::odrive, pc);
   rig.enable();
   ASSERT_TRUE(rig.driver.enabled());
@@ -245,7 +248,10 @@ TEST(CanPlant, RealtimeOdriveWatchdogRaisesTheAxisError) {
   rig.now += 1'000'000;
   rig.serve();
   EXPECT_EQ(rig.plant.odrive(0).axis_state(), hal::odrive::kAxisStateClosedLoop);
-  rig.now += 30'000'000;
+  rig.now += 400'000'000;
+  rig.serve();
+  EXPECT_EQ(rig.plant.odrive(0).axis_error() & hal::odrive::kErrorWatchdogTimerExpired, 0U);
+  rig.now += 200'000'000;
   rig.serve();
   EXPECT_NE(rig.plant.odrive(0).axis_error() & hal::odrive::kErrorWatchdogTimerExpired, 0U);
   EXPECT_EQ(rig.plant.stats().watchdog_expiries, 2U);

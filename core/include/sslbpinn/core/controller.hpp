@@ -39,12 +39,7 @@ class Controller {
   };
 
   // Weight derivatives of one tick (projected), named after the networks.
-  struct WeightRates {
-    typename NetM::Theta M = NetM::Theta::Zero();
-    typename NetC::Theta C = NetC::Theta::Zero();
-    typename NetF::Theta F = NetF::Theta::Zero();
-    typename NetG::Theta G = NetG::Theta::Zero();
-  };
+  using WeightRates = Weights;
 
   // What the last step computed, at its time t (before the states were advanced).
   struct Diagnostics {
@@ -88,8 +83,8 @@ class Controller {
 
   // Initial weights; resets Ehat, the previous weight rates and the counters.
   void reset(const Weights& w) noexcept {
-    w_ = w;
-    rates_ = WeightRates{};
+    w_.assign(w);
+    rates_ = Padded{};
     ehat_ = 0.0;
     diag_ = Diagnostics{};
     counters_ = Counters{};
@@ -98,11 +93,15 @@ class Controller {
   // Overrides the prediction-error state (Ehat and the previous tick's thetadot_M).
   void set_prediction_state(double ehat, const typename NetM::Theta& thetadot_M_prev) noexcept {
     ehat_ = ehat;
-    rates_.M = thetadot_M_prev;
+    rates_.M.template head<kM>() = thetadot_M_prev;
   }
 
-  [[nodiscard]] const Weights& weights() const noexcept { return w_; }
-  [[nodiscard]] const WeightRates& weight_rates() const noexcept { return rates_; }
+  [[nodiscard]] Weights weights() const noexcept { return w_.unpadded(); }
+  [[nodiscard]] WeightRates weight_rates() const noexcept { return rates_.unpadded(); }
+  [[nodiscard]] double weight_norm_M() const noexcept { return w_.M.norm(); }
+  [[nodiscard]] double weight_norm_C() const noexcept { return w_.C.norm(); }
+  [[nodiscard]] double weight_norm_F() const noexcept { return w_.F.norm(); }
+  [[nodiscard]] double weight_norm_G() const noexcept { return w_.G.norm(); }
   [[nodiscard]] double ehat() const noexcept { return ehat_; }
   [[nodiscard]] const Diagnostics& diagnostics() const noexcept { return diag_; }
   [[nodiscard]] const Counters& counters() const noexcept { return counters_; }
@@ -200,8 +199,37 @@ class Controller {
   }
 
  private:
-  using ThetaM = typename NetM::Theta;
   static constexpr int kM = NetM::kParams;
+  // Weight vectors padded with zeros to whole 8-double packets: Eigen vectorizes the long
+  // vector operations (projection, Euler step, norms) at full width only for such sizes, several
+  // times faster than for the nets' odd lengths (165, 179, 149).
+  template <int K>
+  using PaddedTheta = Eigen::Matrix<double, (K + 7) / 8 * 8, 1>;
+  using ThetaM = PaddedTheta<kM>;
+  struct Padded {
+    ThetaM M = ThetaM::Zero();
+    PaddedTheta<NetC::kParams> C = PaddedTheta<NetC::kParams>::Zero();
+    PaddedTheta<NetF::kParams> F = PaddedTheta<NetF::kParams>::Zero();
+    PaddedTheta<NetG::kParams> G = PaddedTheta<NetG::kParams>::Zero();
+    void assign(const Weights& w) noexcept {
+      M.setZero();
+      C.setZero();
+      F.setZero();
+      G.setZero();
+      M.template head<NetM::kParams>() = w.M;
+      C.template head<NetC::kParams>() = w.C;
+      F.template head<NetF::kParams>() = w.F;
+      G.template head<NetG::kParams>() = w.G;
+    }
+    Weights unpadded() const noexcept {
+      Weights w;
+      w.M = M.template head<NetM::kParams>();
+      w.C = C.template head<NetC::kParams>();
+      w.F = F.template head<NetF::kParams>();
+      w.G = G.template head<NetG::kParams>();
+      return w;
+    }
+  };
 
   // thetadot_M = Gamma_M ((d/dt Phi'_M)^T w - Phi'_M^T u), with the chosen algebraic-loop strategy.
   void update_M_sslbpinn(const JointState<N>& m, const VecNN& u_M, const VecNN& w) noexcept {
@@ -259,7 +287,7 @@ class Controller {
         next_.M *= gm;
         Eigen::Map<Eigen::Matrix<double, kM, kM>> A(loop_ws_->a.data());
         ThetaM basis = ThetaM::Zero();
-        ThetaM column;
+        typename NetM::Theta column;
         const typename NetM::Input zero_x = NetM::Input::Zero();
         for (int j = 0; j < kM; ++j) {
           basis(j) = 1.0;
@@ -269,7 +297,7 @@ class Controller {
           A(j, j) += 1.0;
           basis(j) = 0.0;
         }
-        ThetaM x = next_.M;
+        ThetaM x = next_.M;  // the padding stays zero: the solve touches the first kM entries only
         if (lu_solve_in_place(loop_ws_->a.data(), x.data(), kM)) {
           next_.M = x;
         } else {
@@ -312,9 +340,9 @@ class Controller {
   }
 
   Config cfg_{};
-  Weights w_{};
-  WeightRates rates_{};  // the last tick's derivatives (the algebraic loop's previous value)
-  WeightRates next_{};
+  Padded w_{};
+  Padded rates_{};  // the last tick's derivatives (the algebraic loop's previous value)
+  Padded next_{};
   double ehat_ = 0.0;
   double s_ = 1.0;
   VecNN xixi_ = VecNN::Zero();

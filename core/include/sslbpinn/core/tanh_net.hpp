@@ -9,6 +9,8 @@
 //    the fast products are tested against.
 #pragma once
 
+#include <type_traits>
+
 #include <Eigen/Core>
 
 #include "sslbpinn/core/vector_tanh.hpp"
@@ -73,17 +75,29 @@ class TanhNet {
   using MiddleMat = Eigen::Matrix<double, kPhi, Width>;
   using LastMat = Eigen::Matrix<double, kPhi, Out>;
 
-  static auto first(const Theta& th) noexcept { return Eigen::Map<const FirstMat>(th.data()); }
-  static auto first(Theta& th) noexcept { return Eigen::Map<FirstMat>(th.data()); }
-  static auto middle(const Theta& th, int j) noexcept {
+  // Any contiguous vector holding theta works (the controller pads its storage to whole SIMD
+  // packets; the tail beyond kParams is never read or written here).
+  template <typename V>
+  static auto first(const V& th) noexcept { return Eigen::Map<const FirstMat>(th.data()); }
+  template <typename V>
+    requires(!std::is_const_v<V>)
+  static auto first(V& th) noexcept { return Eigen::Map<FirstMat>(th.data()); }
+  template <typename V>
+  static auto middle(const V& th, int j) noexcept {
     return Eigen::Map<const MiddleMat>(th.data() + offset(j));
   }
-  static auto middle(Theta& th, int j) noexcept { return Eigen::Map<MiddleMat>(th.data() + offset(j)); }
-  static auto last(const Theta& th) noexcept { return Eigen::Map<const LastMat>(th.data() + offset(Hidden)); }
-  static auto last(Theta& th) noexcept { return Eigen::Map<LastMat>(th.data() + offset(Hidden)); }
+  template <typename V>
+    requires(!std::is_const_v<V>)
+  static auto middle(V& th, int j) noexcept { return Eigen::Map<MiddleMat>(th.data() + offset(j)); }
+  template <typename V>
+  static auto last(const V& th) noexcept { return Eigen::Map<const LastMat>(th.data() + offset(Hidden)); }
+  template <typename V>
+    requires(!std::is_const_v<V>)
+  static auto last(V& th) noexcept { return Eigen::Map<LastMat>(th.data() + offset(Hidden)); }
 
   // ---- forward ----
-  static const Output& forward(const Theta& theta, const Input& x, Cache& c) noexcept {
+  template <typename TV>
+  static const Output& forward(const TV& theta, const Input& x, Cache& c) noexcept {
     c.x_aug << x, 1.0;
     Pre z = first(theta).transpose() * c.x_aug;
     activate(z, c, 0);
@@ -102,8 +116,9 @@ class TanhNet {
 
   // Forward-mode tangent of the pass cached in c, along (xdot, thetadot).
   // With thetadot = 0 its output is (dPhi/dx) xdot; with xdot = 0 it is J thetadot.
-  static void tangent(const Theta& theta, const Cache& c, const Input& xdot, const Theta* thetadot,
-                      Tangent& t) noexcept {
+  template <typename TV>
+  static void tangent(const TV& theta, const Cache& c, const Input& xdot,
+                      const std::type_identity_t<TV>* thetadot, Tangent& t) noexcept {
     t.x_aug << xdot, 0.0;
     Pre zdot = first(theta).transpose() * t.x_aug;
     if (thetadot != nullptr) zdot.noalias() += first(*thetadot).transpose() * c.x_aug;
@@ -120,8 +135,9 @@ class TanhNet {
   // ---- fast products ----
 
   // grad = J^T u (ordinary backprop), written block by block into grad.
-  static void jacobian_transpose_times(const Theta& theta, const Cache& c, const Output& u,
-                                       Theta& grad) noexcept {
+  template <typename TV, typename GV>
+  static void jacobian_transpose_times(const TV& theta, const Cache& c, const Output& u,
+                                       GV& grad) noexcept {
     last(grad).noalias() = c.phi.col(Hidden - 1) * u.transpose();
     Phi g = last(theta) * u;
     Pre e;
@@ -137,9 +153,11 @@ class TanhNet {
   // grad = J^T u + (dJ/dt)^T w, dJ/dt along the tangent t (computed by tangent()).
   // One reverse sweep carries the backprop of u, the backprop of w and the tangent of the latter:
   //   block_j = phi_j (e^u + edot^w)^T + phidot_j (e^w)^T.
-  static void fused_adaptation_product(const Theta& theta, const Theta* thetadot, const Cache& c,
+  template <typename TV, typename GV>
+  static void fused_adaptation_product(const TV& theta, const std::type_identity_t<TV>* thetadot,
+                                       const Cache& c,
                                        const Tangent& t, const Output& u, const Output& w,
-                                       Theta& grad) noexcept {
+                                       GV& grad) noexcept {
     using Pair = Eigen::Matrix<double, Width, 2>;  // columns: e^u + edot^w propagated, e^w
     using PhiPair = Eigen::Matrix<double, kPhi, 2>;
     // At the output, e^u = u, e^w = w, edot^w = 0.
