@@ -122,9 +122,7 @@ class Controller {
 
     Vec<2 * N> x_C;
     x_C << m.q, m.qd;
-    D.phi_M = NetM::forward(w_.M, m.q, cache_M_);
-    D.phi_C = NetC::forward(w_.C, x_C, cache_C_);
-    D.phi_F = NetF::forward(w_.F, m.qd, cache_F_);
+    forward_nets(m, x_C);
     if (cfg_.gravity_net) {
       D.phi_G = NetG::forward(w_.G, m.q, cache_G_);
     } else {
@@ -309,6 +307,28 @@ class Controller {
         break;
       }
     }
+  }
+
+  // The M, C and F networks advanced layer by layer together (same hidden shapes): the three
+  // tanh evaluations of a layer are independent, so their latency chains overlap.
+  void forward_nets(const JointState<N>& m, const Vec<2 * N>& x_C) noexcept {
+    static_assert(NetM::kPhi == NetC::kPhi && NetM::kPhi == NetF::kPhi);
+    cache_M_.x_aug << m.q, 1.0;
+    cache_C_.x_aug << x_C, 1.0;
+    cache_F_.x_aug << m.qd, 1.0;
+    Eigen::Matrix<double, NetM::kPhi, 3> z, h;
+    for (int j = 0; j < Hidden; ++j) {
+      z.col(0) = NetM::pre_activation(w_.M, cache_M_, j);
+      z.col(1) = NetC::pre_activation(w_.C, cache_C_, j);
+      z.col(2) = NetF::pre_activation(w_.F, cache_F_, j);
+      apply_tanh<Tanh>(z, h);
+      NetM::store_activation(h.col(0), cache_M_, j);
+      NetC::store_activation(h.col(1), cache_C_, j);
+      NetF::store_activation(h.col(2), cache_F_, j);
+    }
+    diag_.phi_M = NetM::output(w_.M, cache_M_);
+    diag_.phi_C = NetC::output(w_.C, cache_C_);
+    diag_.phi_F = NetF::output(w_.F, cache_F_);
   }
 
   // next_.M = (d/dt Phi'_M along (qd, last tick's thetadot_M))^T w - Phi'_M^T u, unscaled.

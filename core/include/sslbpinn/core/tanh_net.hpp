@@ -114,6 +114,33 @@ class TanhNet {
     return forward(theta, x, c);
   }
 
+  // The forward pass in pieces, so that a caller can advance several networks layer by layer
+  // together: their tanh evaluations are independent and overlap in the pipeline.
+  // pre_activation(j) is z_{j+1} from layer j's output (j = 0: the input, set c.x_aug first),
+  // padded to kPhi rows; store_activation(h, j) files tanh(z_{j+1}) as layer j+1.
+  template <typename TV>
+  static Phi pre_activation(const TV& theta, const Cache& c, int j) noexcept {
+    Phi z;
+    if (j == 0) {
+      z.template head<Width>() = first(theta).transpose() * c.x_aug;
+    } else {
+      z.template head<Width>() = middle(theta, j).transpose() * c.phi.col(j - 1);
+    }
+    z.template tail<kPhi - Width>().setZero();
+    return z;
+  }
+  template <typename H>
+  static void store_activation(const H& h, Cache& c, int j) noexcept {
+    c.phi.col(j).template head<kUnits>() = h.template head<kUnits>();
+    c.phi(kUnits, j) = 1.0;
+    c.dtanh.col(j) = (1.0 - h.template head<kUnits>().array().square()).matrix();
+  }
+  template <typename TV>
+  static const Output& output(const TV& theta, Cache& c) noexcept {
+    c.y.noalias() = last(theta).transpose() * c.phi.col(Hidden - 1);
+    return c.y;
+  }
+
   // Forward-mode tangent of the pass cached in c, along (xdot, thetadot).
   // With thetadot = 0 its output is (dPhi/dx) xdot; with xdot = 0 it is J thetadot.
   template <typename TV>
