@@ -1,5 +1,9 @@
 // Benchmarks: one controller step (both methods), the network pieces, one plant RK4 step.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
 #include <random>
+#include <vector>
 
 #include <catch2/catch.hpp>
 
@@ -97,4 +101,28 @@ TEST_CASE("plant", "[plant]") {
     p.step(tau, 1e-3);
     return p.q()(0);
   };
+}
+
+// Loop statistics: every step of a 20 s closed loop timed on its own; median, p99 and max.
+TEST_CASE("controller step distribution in the closed loop", "[controller][distribution]") {
+  for (const auto method : {core::Method::sslbpinn, core::Method::baseline}) {
+    Scene s(method);
+    std::vector<double> ns;
+    ns.reserve(20000);
+    for (int k = 0; k < 20000; ++k) {
+      const core::JointState<2> m{s.plant.q(), s.plant.qd()};
+      const core::DesiredSample<2> d = s.traj.sample(s.t);
+      const auto t0 = std::chrono::steady_clock::now();
+      const core::Vec<2> tau = s.ctl.step(m, d, 1e-3);
+      const auto t1 = std::chrono::steady_clock::now();
+      ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+      s.plant.step(tau, 1e-3);
+      s.t += 1e-3;
+    }
+    std::sort(ns.begin(), ns.end());
+    const auto q = [&](double f) { return ns[static_cast<std::size_t>(f * static_cast<double>(ns.size() - 1))]; };
+    std::printf("%-10s step over %zu closed-loop ticks: median %.0f ns, p99 %.0f ns, max %.0f ns\n",
+                method == core::Method::sslbpinn ? "SS-LbPINN" : "baseline", ns.size(), q(0.5), q(0.99), ns.back());
+    CHECK(ns.front() > 0.0);
+  }
 }

@@ -84,7 +84,9 @@ class Controller {
   // Initial weights; resets Ehat, the previous weight rates and the counters.
   void reset(const Weights& w) noexcept {
     w_.assign(w);
-    rates_ = Padded{};
+    rate_[0] = Padded{};
+    rate_[1] = Padded{};
+    cur_ = 0;
     ehat_ = 0.0;
     diag_ = Diagnostics{};
     counters_ = Counters{};
@@ -93,11 +95,11 @@ class Controller {
   // Overrides the prediction-error state (Ehat and the previous tick's thetadot_M).
   void set_prediction_state(double ehat, const typename NetM::Theta& thetadot_M_prev) noexcept {
     ehat_ = ehat;
-    rates_.M.template head<kM>() = thetadot_M_prev;
+    rate_[cur_].M.template head<kM>() = thetadot_M_prev;
   }
 
   [[nodiscard]] Weights weights() const noexcept { return w_.unpadded(); }
-  [[nodiscard]] WeightRates weight_rates() const noexcept { return rates_.unpadded(); }
+  [[nodiscard]] WeightRates weight_rates() const noexcept { return rate_[cur_].unpadded(); }
   [[nodiscard]] double weight_norm_M() const noexcept { return w_.M.norm(); }
   [[nodiscard]] double weight_norm_C() const noexcept { return w_.C.norm(); }
   [[nodiscard]] double weight_norm_F() const noexcept { return w_.F.norm(); }
@@ -144,27 +146,27 @@ class Controller {
     if (filter || ss) NetM::tangent(w_.M, cache_M_, m.qd, nullptr, tangent_Mx_);
     if (ss) {
       update_M_sslbpinn(m, u_M, w);
-      NetC::jacobian_transpose_times(w_.C, cache_C_, -2.0 * w - u_C, next_.C);
+      NetC::jacobian_transpose_times(w_.C, cache_C_, -2.0 * w - u_C, rate_[cur_ ^ 1].C);
     } else {
-      NetM::jacobian_transpose_times(w_.M, cache_M_, -u_M, next_.M);
-      NetC::jacobian_transpose_times(w_.C, cache_C_, -u_C, next_.C);
-      next_.M *= g.gamma_M;
+      NetM::jacobian_transpose_times(w_.M, cache_M_, -u_M, rate_[cur_ ^ 1].M);
+      NetC::jacobian_transpose_times(w_.C, cache_C_, -u_C, rate_[cur_ ^ 1].C);
+      rate_[cur_ ^ 1].M *= g.gamma_M;
       D.loop_gain = 0.0;
     }
-    next_.C *= g.gamma_C;
-    NetF::jacobian_transpose_times(w_.F, cache_F_, -D.r, next_.F);
-    next_.F *= g.gamma_F;
+    rate_[cur_ ^ 1].C *= g.gamma_C;
+    NetF::jacobian_transpose_times(w_.F, cache_F_, -D.r, rate_[cur_ ^ 1].F);
+    rate_[cur_ ^ 1].F *= g.gamma_F;
     if (cfg_.gravity_net) {
-      NetG::jacobian_transpose_times(w_.G, cache_G_, -D.r, next_.G);
-      next_.G *= g.gamma_G;
+      NetG::jacobian_transpose_times(w_.G, cache_G_, -D.r, rate_[cur_ ^ 1].G);
+      rate_[cur_ ^ 1].G *= g.gamma_G;
     } else {
-      next_.G.setZero();
+      rate_[cur_ ^ 1].G.setZero();
     }
     if (!(ss && cfg_.algebraic_loop == AlgebraicLoop::fixed_point))  // already projected there
-      counters_.M.active += project_update(w_.M, next_.M, cfg_.bound_M);
-    counters_.C.active += project_update(w_.C, next_.C, cfg_.bound_C);
-    counters_.F.active += project_update(w_.F, next_.F, cfg_.bound_F);
-    if (cfg_.gravity_net) counters_.G.active += project_update(w_.G, next_.G, cfg_.bound_G);
+      counters_.M.active += project_update(w_.M, rate_[cur_ ^ 1].M, cfg_.bound_M);
+    counters_.C.active += project_update(w_.C, rate_[cur_ ^ 1].C, cfg_.bound_C);
+    counters_.F.active += project_update(w_.F, rate_[cur_ ^ 1].F, cfg_.bound_F);
+    if (cfg_.gravity_net) counters_.G.active += project_update(w_.G, rate_[cur_ ^ 1].G, cfg_.bound_G);
 
     // Prediction-error filter: the -Phi'_M thetadot_M term of mu cancels the weight part of
     // d/dt Phi_M, leaving the input part (dPhi_M/dx) qd.
@@ -179,16 +181,17 @@ class Controller {
       D.ehat_dot = 0.0;
     }
 
-    // Forward Euler, then the radial clip a discrete step needs.
-    rates_ = next_;
-    w_.M += dt * rates_.M;
-    w_.C += dt * rates_.C;
-    w_.F += dt * rates_.F;
+    // Forward Euler, then the radial clip a discrete step needs. The new rates become the
+    // previous ones by flipping the buffer index (no copy).
+    cur_ ^= 1;
+    w_.M += dt * rate_[cur_].M;
+    w_.C += dt * rate_[cur_].C;
+    w_.F += dt * rate_[cur_].F;
     counters_.M.clipped += clip_to_ball(w_.M, cfg_.bound_M);
     counters_.C.clipped += clip_to_ball(w_.C, cfg_.bound_C);
     counters_.F.clipped += clip_to_ball(w_.F, cfg_.bound_F);
     if (cfg_.gravity_net) {
-      w_.G += dt * rates_.G;
+      w_.G += dt * rate_[cur_].G;
       counters_.G.clipped += clip_to_ball(w_.G, cfg_.bound_G);
     }
     ehat_ += dt * D.ehat_dot;
@@ -239,34 +242,34 @@ class Controller {
           // The sweep is linear in the tangent: split it into the input part (already computed
           // for Ehat) and the weight part, whose product H_w thetadot also gives the loop gain.
           const typename NetM::Input zero_x = NetM::Input::Zero();
-          NetM::tangent(w_.M, cache_M_, zero_x, &rates_.M, tangent_H_);
-          NetM::fused_adaptation_product(w_.M, nullptr, cache_M_, tangent_Mx_, -u_M, w, next_.M);
-          NetM::fused_adaptation_product(w_.M, &rates_.M, cache_M_, tangent_H_, VecNN::Zero(), w, hv_);
-          next_.M += hv_;
-          const double nv = rates_.M.norm();
+          NetM::tangent(w_.M, cache_M_, zero_x, &rate_[cur_].M, tangent_H_);
+          NetM::fused_adaptation_product(w_.M, nullptr, cache_M_, tangent_Mx_, -u_M, w, rate_[cur_ ^ 1].M);
+          NetM::fused_adaptation_product(w_.M, &rate_[cur_].M, cache_M_, tangent_H_, VecNN::Zero(), w, hv_);
+          rate_[cur_ ^ 1].M += hv_;
+          const double nv = rate_[cur_].M.norm();
           D.loop_gain = nv > 0.0 ? gm * hv_.norm() / nv : 0.0;
           if (D.loop_gain >= 1.0) ++counters_.loop_not_contracting;
         } else {
           one_step_rate(m, u_M, w);
           D.loop_gain = 0.0;
         }
-        next_.M *= gm;
+        rate_[cur_ ^ 1].M *= gm;
         break;
       }
       case AlgebraicLoop::fixed_point: {
-        ThetaM x = rates_.M;
+        ThetaM x = rate_[cur_].M;
         double last_step = -1.0;
         bool diverging = false;
         for (int i = 0; i < cfg_.fixed_point_iterations; ++i) {
           NetM::tangent(w_.M, cache_M_, m.qd, &x, tangent_M_);
-          NetM::fused_adaptation_product(w_.M, &x, cache_M_, tangent_M_, -u_M, w, next_.M);
-          next_.M *= gm;
-          const bool active = project_update(w_.M, next_.M, cfg_.bound_M);
+          NetM::fused_adaptation_product(w_.M, &x, cache_M_, tangent_M_, -u_M, w, rate_[cur_ ^ 1].M);
+          rate_[cur_ ^ 1].M *= gm;
+          const bool active = project_update(w_.M, rate_[cur_ ^ 1].M, cfg_.bound_M);
           if (i + 1 == cfg_.fixed_point_iterations) counters_.M.active += active;
-          const double step_norm = (next_.M - x).norm();
+          const double step_norm = (rate_[cur_ ^ 1].M - x).norm();
           if (last_step >= 0.0 && step_norm > last_step) diverging = true;
           last_step = step_norm;
-          x = next_.M;
+          x = rate_[cur_ ^ 1].M;
         }
         D.loop_gain = 0.0;
         counters_.loop_not_contracting += diverging;
@@ -277,12 +280,12 @@ class Controller {
         if (loop_ws_ == nullptr) {
           ++counters_.loop_solve_unavailable;
           one_step_rate(m, u_M, w);
-          next_.M *= gm;
+          rate_[cur_ ^ 1].M *= gm;
           D.loop_gain = 0.0;
           break;
         }
-        NetM::fused_adaptation_product(w_.M, nullptr, cache_M_, tangent_Mx_, -u_M, w, next_.M);
-        next_.M *= gm;
+        NetM::fused_adaptation_product(w_.M, nullptr, cache_M_, tangent_Mx_, -u_M, w, rate_[cur_ ^ 1].M);
+        rate_[cur_ ^ 1].M *= gm;
         Eigen::Map<Eigen::Matrix<double, kM, kM>> A(loop_ws_->a.data());
         ThetaM basis = ThetaM::Zero();
         typename NetM::Theta column;
@@ -295,13 +298,13 @@ class Controller {
           A(j, j) += 1.0;
           basis(j) = 0.0;
         }
-        ThetaM x = next_.M;  // the padding stays zero: the solve touches the first kM entries only
+        ThetaM x = rate_[cur_ ^ 1].M;  // the padding stays zero: the solve touches the first kM entries only
         if (lu_solve_in_place(loop_ws_->a.data(), x.data(), kM)) {
-          next_.M = x;
+          rate_[cur_ ^ 1].M = x;
         } else {
           ++counters_.loop_solve_singular;
           one_step_rate(m, u_M, w);
-          next_.M *= gm;
+          rate_[cur_ ^ 1].M *= gm;
         }
         D.loop_gain = 0.0;
         break;
@@ -331,10 +334,10 @@ class Controller {
     diag_.phi_F = NetF::output(w_.F, cache_F_);
   }
 
-  // next_.M = (d/dt Phi'_M along (qd, last tick's thetadot_M))^T w - Phi'_M^T u, unscaled.
+  // rate_[cur_ ^ 1].M = (d/dt Phi'_M along (qd, last tick's thetadot_M))^T w - Phi'_M^T u, unscaled.
   void one_step_rate(const JointState<N>& m, const VecNN& u_M, const VecNN& w) noexcept {
-    NetM::tangent(w_.M, cache_M_, m.qd, &rates_.M, tangent_M_);
-    NetM::fused_adaptation_product(w_.M, &rates_.M, cache_M_, tangent_M_, -u_M, w, next_.M);
+    NetM::tangent(w_.M, cache_M_, m.qd, &rate_[cur_].M, tangent_M_);
+    NetM::fused_adaptation_product(w_.M, &rate_[cur_].M, cache_M_, tangent_M_, -u_M, w, rate_[cur_ ^ 1].M);
   }
 
   double regressor_norm(const VecN& a) const noexcept {
@@ -361,8 +364,10 @@ class Controller {
 
   Config cfg_{};
   Padded w_{};
-  Padded rates_{};  // the last tick's derivatives (the algebraic loop's previous value)
-  Padded next_{};
+  // Double buffer of weight derivatives: rate_[cur_] is the last tick's (the algebraic loop's
+  // previous value), rate_[cur_ ^ 1] the one being computed.
+  Padded rate_[2]{};
+  int cur_ = 0;
   double ehat_ = 0.0;
   double s_ = 1.0;
   VecNN xixi_ = VecNN::Zero();
