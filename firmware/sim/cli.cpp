@@ -168,6 +168,12 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
       python = env_or("SSLBPINN_PYTHON", "/usr/bin/python3");
       script = env_or("SSLBPINN_PLOT_SCRIPT", SSLBPINN_PLOT_SCRIPT);
       std::error_code ec;
+      // An installed binary finds the script beside its data: <prefix>/share/sslbpinn.
+      if (!fs::is_regular_file(script, ec)) {
+        const fs::path installed =
+            fs::read_symlink("/proc/self/exe", ec).parent_path().parent_path() / "share/sslbpinn/plot_results.py";
+        if (!ec && fs::is_regular_file(installed, ec)) script = installed;
+      }
       if (access(python.c_str(), X_OK) != 0)
         throw BadInput("--plots: " + python.string() +
                        " is missing or not executable; install python3 and python3-matplotlib "
