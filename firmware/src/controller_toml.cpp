@@ -67,15 +67,7 @@ std::string read_text_file(const std::filesystem::path& file) {
 }
 
 RuntimeConfig parse_config(std::string_view text, const std::string& source, const RuntimeConfig& base) {
-  toml::table root;
-  try {
-    root = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream where;
-    where << "syntax error at line " << e.source().begin.line << ", column " << e.source().begin.column
-          << ": " << e.description();
-    throw ConfigError(source, "", where.str(), "TOML 1.0 (https://toml.io)");
-  }
+  const toml::table root = detail::parse_document(text, source);
 
   static const char* const kTables[] = {"gains", "projection", "options", "plant", "simulation"};
   for (auto&& [k, v] : root) {

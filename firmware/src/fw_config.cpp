@@ -82,15 +82,7 @@ std::string_view to_string(hal::MotorProtocol p) noexcept { return p == hal::Mot
 std::string_view to_string(OnSafeStop s) noexcept { return s == OnSafeStop::exit ? "exit" : "hold"; }
 
 FwConfig parse_fw_config(std::string_view text, const std::string& source) {
-  toml::table root;
-  try {
-    root = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream where;
-    where << "syntax error at line " << e.source().begin.line << ", column " << e.source().begin.column
-          << ": " << e.description();
-    throw ConfigError(source, "", where.str(), "TOML 1.0 (https://toml.io)");
-  }
+  const toml::table root = detail::parse_document(text, source);
 
   // The controller tables go through the parser sslbpinn-sim uses, so both read them alike.
   toml::table controller;

@@ -1,4 +1,5 @@
-// TOML reading helpers shared by the configuration parsers (controller_toml.cpp, fw_config.cpp).
+// TOML reading helpers shared by the configuration parsers (controller_toml.cpp, fw_config.cpp,
+// weights_file.cpp).
 #pragma once
 
 #include <cstdint>
@@ -28,6 +29,18 @@ inline std::string node_text(const toml::node& n) {
   std::ostringstream s;
   n.visit([&s](const auto& v) { s << v; });
   return s.str();
+}
+
+// Parses a whole TOML document; a syntax error names the file, line and column.
+inline toml::table parse_document(std::string_view text, const std::string& source) {
+  try {
+    return toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream where;
+    where << "syntax error at line " << e.source().begin.line << ", column " << e.source().begin.column
+          << ": " << e.description();
+    throw ConfigError(source, "", where.str(), "TOML 1.0 (https://toml.io)");
+  }
 }
 
 inline std::string join(const std::vector<std::string>& names) {

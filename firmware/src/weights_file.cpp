@@ -9,6 +9,7 @@
 #include <toml++/toml.h>
 
 #include "sslbpinn/firmware/controller_toml.hpp"
+#include "toml_reader.hpp"
 
 namespace sslbpinn::firmware {
 namespace {
@@ -107,15 +108,7 @@ void write_weights(const std::filesystem::path& file, const WeightSet& w, std::s
 }
 
 WeightSet parse_weights(std::string_view text, const std::string& source, const WeightCounts& expected) {
-  toml::table root;
-  try {
-    root = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream where;
-    where << "syntax error at line " << e.source().begin.line << ", column " << e.source().begin.column
-          << ": " << e.description();
-    throw ConfigError(source, "", where.str(), "TOML 1.0 (https://toml.io)");
-  }
+  const toml::table root = detail::parse_document(text, source);
   for (auto&& [k, v] : root)
     if (k.str() != "weights")
       throw ConfigError(source, std::string(k.str()), describe(v), "only the table [weights]");
