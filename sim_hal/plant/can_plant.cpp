@@ -222,9 +222,21 @@ void CanPlant::handle_odrive(const hal::CanFrame& f, std::int64_t now_ns) noexce
     if (f.error() || f.extended() || f.fd || od::node_of(f.id()) != cfg_.motor_ids[j]) continue;
     const bool torque = !f.remote() && od::cmd_of(f.id()) == od::kSetInputTorque;
     const std::int64_t axis_now = cfg_.lockstep ? plant_time_ns_ : now_ns;
+    const std::uint8_t state_before = odrive_[j].axis_state();
+    const std::uint32_t error_before = odrive_[j].axis_error();
     std::array<hal::CanFrame, OdriveAxisEmulator::kMaxFramesOut> out{};
     const std::size_t n = odrive_[j].on_frame(f, axis_now, motor_state(j), out);
     for (std::size_t k = 0; k < n; ++k) emit(out[k], now_ns, false);
+    if (cfg_.lockstep && (odrive_[j].axis_state() != state_before || odrive_[j].axis_error() != error_before)) {
+      // Plant time stands still between rounds and idle feedback runs on its own timer: without
+      // this heartbeat the host would see the new state only up to one idle period later, whichever
+      // side of an idle tick its frames fell on, and stream estimates into its wait meanwhile.
+      hal::OdriveHeartbeat hb;
+      hb.axis_error = odrive_[j].axis_error();
+      hb.axis_state = odrive_[j].axis_state();
+      ++stats_.heartbeats;
+      emit(od::encode_heartbeat(cfg_.motor_ids[j], hb), now_ns, false);
+    }
     if (!torque) return;
     ++stats_.commands;
     last_torque_rx_ns_ = now_ns;

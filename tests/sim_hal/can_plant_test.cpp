@@ -142,13 +142,17 @@ TEST(CanPlant, LockstepMitRepliesOnceAfterIntegratingTheRound) {
 struct LoopResult {
   std::vector<core::Vec<2>> q;
   std::uint64_t missing{0};
-  hal::ActuatorCounters counters;
+  hal::ActuatorCounters counters;  // since the driver was created
+  // The lock-step ticks' share: enable() runs on real time, and how many idle-feedback periods
+  // its confirmation spans depends on the machine's speed, not on the plant's lock step.
+  std::uint64_t loop_replies{0}, loop_duplicates{0};
 };
 
 LoopResult run_loop(MotorProtocol p, const sim::CanPlantConfig& pc, std::size_t ticks) {
   Rig rig(p, pc);
   rig.enable();
   EXPECT_TRUE(rig.driver.enabled());
+  const hal::ActuatorCounters at_enable = rig.driver.counters();
   hil::Controller2 ctl;
   ctl.reset(hil::seeded_weights(0));
   const core::PaperTrajectory<2> traj;
@@ -165,6 +169,8 @@ LoopResult run_loop(MotorProtocol p, const sim::CanPlantConfig& pc, std::size_t 
     if (!rig.driver.read_until(0).ok()) ++out.missing;
   }
   out.counters = rig.driver.counters();
+  out.loop_replies = out.counters.replies - at_enable.replies;
+  out.loop_duplicates = out.counters.duplicate_replies - at_enable.duplicate_replies;
   return out;
 }
 
@@ -176,8 +182,10 @@ TEST_P(LockstepLoop, IsDeterministicAndTracksLikeTheInProcessLoop) {
   const LoopResult a = run_loop(GetParam(), pc, kTicks);
   const LoopResult b = run_loop(GetParam(), pc, kTicks);
   EXPECT_EQ(a.missing, 0U);
-  EXPECT_EQ(a.counters.replies, GetParam() == MotorProtocol::mit ? 2 * kTicks + 2 : a.counters.replies);
-  EXPECT_EQ(a.counters.duplicate_replies, 0U);
+  // Every round answers each joint exactly once: one MIT reply per command, one ODrive estimate.
+  EXPECT_EQ(a.loop_replies, 2 * kTicks);
+  EXPECT_EQ(a.loop_duplicates, 0U);
+  EXPECT_EQ(a.counters.missing_replies, 0U);
   EXPECT_EQ(a.counters.wrong_id + a.counters.malformed + a.counters.unknown_motor, 0U);
   ASSERT_EQ(a.q.size(), b.q.size());
   for (std::size_t k = 0; k < a.q.size(); ++k) ASSERT_EQ(a.q[k], b.q[k]) << "tick " << k;
@@ -276,6 +284,38 @@ TEST(CanPlant, LockstepOdriveIdleFeedbackLetsTheHostEnableThenStops) {
   // While commanded, only the round's estimates go out (the first round's poll adds a heartbeat each).
   EXPECT_EQ(rig.plant.stats().heartbeats, hb + 2);
   EXPECT_EQ(rig.plant.stats().rounds, 20U);
+}
+
+TEST(CanPlant, LockstepOdriveAnswersAStateChangeAtOnce) {
+  // The host's enable frames arrive just after an idle tick (the race a slow machine loses): the
+  // axes' new state goes out with the next service, not one idle period later.
+  sim::VirtualCanLink link;
+  sim::CanPlant plant(link.device(), plant_config(MotorProtocol::odrive, true));
+  namespace od = hal::odrive;
+  std::array<hal::ReceivedFrame, 16> rx{};
+  plant.service(0);
+  ASSERT_EQ(link.host().receive(rx), 4U);  // idle feedback: heartbeat and estimate per axis
+  for (std::uint32_t id : {1U, 2U}) {
+    (void)link.host().send(od::encode_clear_errors(id));
+    (void)link.host().send(od::encode_set_axis_state(id, od::kAxisStateClosedLoop));
+    (void)link.host().send(od::encode_set_controller_mode(id, od::kControlModeTorque, od::kInputModePassthrough));
+  }
+  const std::uint64_t hb = plant.stats().heartbeats;
+  plant.service(1'000'000);  // before the next idle tick at 10 ms
+  ASSERT_EQ(link.host().receive(rx), 2U);  // no estimate: only the state changed
+  for (std::uint32_t j = 0; j < 2; ++j) {
+    ASSERT_EQ(od::cmd_of(rx[j].frame.id()), od::kHeartbeat);
+    const auto d = od::decode_heartbeat(rx[j].frame, j + 1);
+    ASSERT_TRUE(d.ok());
+    EXPECT_EQ(d.value.axis_state, od::kAxisStateClosedLoop);
+    EXPECT_EQ(d.value.axis_error, 0U);
+  }
+  EXPECT_EQ(plant.stats().heartbeats, hb + 2);
+  // Clear_Errors and Set_Controller_Mode changed nothing: no heartbeat for them.
+  (void)link.host().send(od::encode_clear_errors(1));
+  plant.service(2'000'000);
+  EXPECT_EQ(link.host().receive(rx), 0U);
+  EXPECT_EQ(plant.stats().rounds, 0U);
 }
 
 LoopResult run_with(sim::CanPlantConfig pc, std::size_t ticks) { return run_loop(MotorProtocol::mit, pc, ticks); }

@@ -47,7 +47,8 @@ struct CanPlantConfig {
   double stop_after_s{-1.0};     // send nothing any more from this plant time on
   double error_frame_at_s{-1.0}; // send one bus-off error frame at this plant time
   // ODrive lock step only: while no torque command arrived for idle_quiet_ns, heartbeats and
-  // estimates go out every idle_period_ns (caller's clock) so the host can enable the axes.
+  // estimates go out every idle_period_ns (caller's clock) so the host can enable the axes; a frame
+  // that changes an axis' state or error is answered at once with its heartbeat.
   std::int64_t idle_period_ns{10'000'000};
   std::int64_t idle_quiet_ns{50'000'000};
 };
