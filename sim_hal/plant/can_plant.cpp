@@ -65,6 +65,7 @@ std::string validate(const CanPlantConfig& c) {
   if (std::string e = hal::validate_mit_limits(c.limits); !e.empty()) return "limits: " + e;
   if (c.snr_db && !std::isfinite(*c.snr_db)) return "snr-db: must be finite";
   if (c.delay_ns < 0 || c.delay_ns > 1'000'000'000) return "delay: allowed 0..1 s";
+  if (!std::isfinite(c.delay_from_s) || c.delay_from_s < 0.0) return "delay-from: allowed a time >= 0 s";
   if (!c.q0.allFinite()) return "q0: must be finite";
   return {};
 }
@@ -124,7 +125,7 @@ void CanPlant::emit(const hal::CanFrame& f, std::int64_t now_ns, bool is_reply) 
     return;
   }
   if (is_reply) ++stats_.replies;
-  if (cfg_.delay_ns > 0) {
+  if (cfg_.delay_ns > 0 && plant_time_ns_ >= seconds_to_ns(cfg_.delay_from_s)) {
     if (held_count_ == kHeldCapacity) {
       ++stats_.delay_queue_full;
       return;

@@ -41,7 +41,8 @@ int main(int argc, char** argv) {
   std::string bus_spec, protocol = "mit", motor_ids = "1,2", limits_name = "ak80-9", q0_text = "0.4,-0.3";
   std::string summary_path;
   unsigned host_id = 0;
-  double t_max = 0.0, rate = 1000.0, duration = 0.0, snr_db = 40.0, stop_after = -1.0, error_at = -1.0;
+  double t_max = 0.0, rate = 1000.0, duration = 0.0, snr_db = 40.0, stop_after = -1.0, error_at = -1.0,
+         delay_from = 0.0;
   bool lockstep = false, no_noise = false, dlc8 = false;
   std::uint64_t seed = 0;
   std::uint32_t drop_every = 0, watchdog_ms = 25;
@@ -65,6 +66,7 @@ int main(int argc, char** argv) {
   app.add_option("--q0", q0_text, "initial joint angles [rad] (default 0.4,-0.3)");
   app.add_option("--drop-every", drop_every, "fault: drop every Nth reply");
   app.add_option("--delay-us", delay_us, "fault: delay every outgoing frame");
+  app.add_option("--delay-from-s", delay_from, "fault: apply --delay-us from this plant time [s] on (default 0)");
   app.add_option("--stop-after-s", stop_after, "fault: stop sending at this plant time [s]");
   app.add_option("--error-frame-at-s", error_at, "fault: send a bus-off error frame at this plant time [s]");
   app.add_option("--watchdog-ms", watchdog_ms, "drive watchdog [ms] (default 25, 0 = off)");
@@ -103,6 +105,7 @@ int main(int argc, char** argv) {
   cfg.watchdog_ms = watchdog_ms;
   cfg.drop_every = drop_every;
   cfg.delay_ns = delay_us * 1000;
+  cfg.delay_from_s = delay_from;
   cfg.stop_after_s = stop_after;
   cfg.error_frame_at_s = error_at;
   if (const std::string e = sslbpinn::sim::validate(cfg); !e.empty()) {

@@ -346,6 +346,20 @@ TEST(CanPlantFaults, DelayHoldsEveryFrame) {
   EXPECT_EQ(plant.stats().delayed, 1U);
 }
 
+TEST(CanPlantFaults, DelayFromStartsHoldingMidRun) {
+  sim::CanPlantConfig pc = plant_config(MotorProtocol::mit, true);
+  pc.delay_ns = 2'500'000;
+  pc.delay_from_s = 0.05;
+  const LoopResult r = run_with(pc, 100);
+  // Until plant time 50 ms every reply is on time. From then on each is held 2.5 ms; this rig
+  // reads right after serving, so the three reads after the first held round find nothing and
+  // after that each read gets the reply of the round three periods back.
+  EXPECT_EQ(r.missing, 3U);
+  EXPECT_EQ(r.counters.missing_replies, 6U);
+  // 2 enter replies + 2 per round, less the last three rounds' replies still held at the end.
+  EXPECT_EQ(r.counters.replies, 2U + 2U * 100U - 2U * 3U);
+}
+
 TEST(CanPlantFaults, StopAfterSilencesThePlantButKeepsIntegrating) {
   sim::CanPlantConfig pc = plant_config(MotorProtocol::mit, true);
   pc.stop_after_s = 0.05;

@@ -43,7 +43,8 @@ struct CanPlantConfig {
   std::uint32_t watchdog_ms{25};  // MIT CAN_TIMEOUT and ODrive watchdog_timeout; 0 = off
   // Faults. Times are plant time in seconds (rounds / rate in lock step); negative = off.
   std::uint32_t drop_every{0};   // drop every Nth reply (MIT command replies, ODrive estimates)
-  std::int64_t delay_ns{0};      // hold every outgoing frame this long
+  std::int64_t delay_ns{0};      // hold every outgoing frame this long ...
+  double delay_from_s{0.0};      // ... from this plant time on
   double stop_after_s{-1.0};     // send nothing any more from this plant time on
   double error_frame_at_s{-1.0}; // send one bus-off error frame at this plant time
   // ODrive lock step only: while no torque command arrived for idle_quiet_ns, heartbeats and
