@@ -297,9 +297,8 @@ void MotorDriver::drain() noexcept {
 ActuatorStatus MotorDriver::read_until(std::int64_t deadline_ns) noexcept {
   ++counters_.reads;
   const std::uint32_t all = (1U << config_.joint_count) - 1U;
-  received_now_ = 0;
-  for (std::size_t j = 0; j < config_.joint_count; ++j) feedback_[j].fresh = false;
-
+  // received_now_ holds what came in since the previous read: replies taken in by an enable's
+  // confirmation count for the first read after it.
   bool wait_failed = false;
   for (;;) {
     drain();  // everything pending first, so the newest reply is the one kept
@@ -314,6 +313,8 @@ ActuatorStatus MotorDriver::read_until(std::int64_t deadline_ns) noexcept {
   const std::uint32_t missing = awaiting_ & all;
   awaiting_ = 0;
   stale_mask_ = all & ~received_now_;
+  for (std::size_t j = 0; j < config_.joint_count; ++j) feedback_[j].fresh = (received_now_ & bit(j)) != 0;
+  received_now_ = 0;
   counters_.missing_replies += static_cast<std::uint64_t>(std::popcount(missing));
 
   if (bus_->state() == BusState::bus_off) {
