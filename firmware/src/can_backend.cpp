@@ -60,20 +60,18 @@ std::string CanBackend::flush_tx_queue() {
   return "flushed the TX queue of " + ifname_ + " (link down/up)";
 }
 
-std::string CanBackend::summary() const {
+std::vector<std::pair<std::string, std::uint64_t>> CanBackend::counters() const {
   const hal::ActuatorCounters& c = driver_.counters();
   const hal::CanCounters b = bus_->counters();
-  std::string s;
-  const auto kv = [&s](const char* k, std::uint64_t v) { s += std::string(k) + "=" + std::to_string(v) + "\n"; };
-  kv("can.commands_sent", c.commands_sent);
-  kv("can.replies", c.replies);
-  kv("can.missing_replies", c.missing_replies);
-  kv("can.tx_queue_full", c.tx_queue_full);
-  kv("can.command_clamped", c.command_clamped);
-  kv("can.drive_faults", c.drive_faults);
-  kv("can.bus_error_frames", b.error_frames);
-  kv("can.bus_rx_overflow", b.rx_overflow);
-  return s;
+  return {{"commands_sent", c.commands_sent},     {"replies", c.replies},
+          {"missing_replies", c.missing_replies}, {"duplicate_replies", c.duplicate_replies},
+          {"wrong_id", c.wrong_id},               {"unknown_motor", c.unknown_motor},
+          {"malformed", c.malformed},             {"out_of_range", c.out_of_range},
+          {"tx_queue_full", c.tx_queue_full},     {"tx_errors", c.tx_errors},
+          {"command_clamped", c.command_clamped}, {"drive_faults", c.drive_faults},
+          {"bus_error_frames", b.error_frames},   {"bus_off", b.bus_off},
+          {"error_passive", b.error_passive},     {"rx_overflow", b.rx_overflow},
+          {"unexpected_frames", b.unexpected}};
 }
 
 }  // namespace sslbpinn::firmware

@@ -134,6 +134,7 @@ void ControlLoop::tick(std::int64_t deadline_ns, std::int64_t wake_ns, std::int6
   const core::DesiredSample<2> d = m.trajectory.sample(t);
   std::array<double, 2> tau{0.0, 0.0};
   const bool running = m.supervisor.state() == SupervisorState::running;
+  if (running && fb.stale_mask != 0) m.stats.stale_ticks.fetch_add(1, std::memory_order_relaxed);
   // Non-finite feedback never reaches the controller (its weights would be lost for good); stale
   // feedback does, up to the supervisor's stale_ticks.
   const bool step = running && finite(fb);
@@ -239,8 +240,11 @@ void ControlLoop::run(LoopRequests& rq) {
     if (m.stop_pending) finish_safe_stop();
     if (s == SupervisorState::safe_stop || s == SupervisorState::fault) {
       const StopReason r = m.supervisor.reason();
+      // Holding in safe-stop still ends with the run's duration.
+      const bool over = m.cfg.loop.duration > 0.0 &&
+                        static_cast<double>(deadline + m.period_ns - m.start_ns) * 1e-9 >= m.cfg.loop.duration;
       if (s == SupervisorState::fault || m.cfg.safety.on_safe_stop == OnSafeStop::exit || r == StopReason::signal ||
-          r == StopReason::shutdown || rq.stop.load())
+          r == StopReason::shutdown || rq.stop.load() || over)
         break;
       if (rq.reenable.exchange(false) && m.supervisor.request_reenable(m.tick)) {
         m.publish_transitions();

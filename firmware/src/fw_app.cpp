@@ -11,6 +11,7 @@
 #include <string>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "sslbpinn/firmware/can_backend.hpp"
 #include "sslbpinn/firmware/control_loop.hpp"
@@ -178,13 +179,26 @@ int run_fw(int argc, char** argv) {
                static_cast<unsigned long long>(loop->ticks().dropped()), backend->summary().c_str());
   int code = exit_code(sup);
   if (!stats_json_file.empty()) {
-    char extra[256];
-    std::snprintf(extra, sizeof extra, "\"bus\": \"%s\", \"rate_hz\": %.17g, \"rms_e\": %.17g, \"telemetry_dropped\": %llu",
-                  cfg.bus.interface.c_str(), cfg.loop.rate,
-                  std::isfinite(writer->rms_tracking_error()) ? writer->rms_tracking_error() : -1.0,
-                  static_cast<unsigned long long>(loop->ticks().dropped()));
+    nlohmann::json extra;
+    extra["bus"] = cfg.bus.interface;
+    extra["rate_hz"] = cfg.loop.rate;
+    extra["rms_e"] = std::isfinite(writer->rms_tracking_error()) ? writer->rms_tracking_error() : -1.0;
+    extra["telemetry_dropped"] = loop->ticks().dropped();
+    nlohmann::json& transitions = extra["transitions"] = nlohmann::json::array();
+    for (const Transition& t : writer->transitions())
+      transitions.push_back({{"tick", t.tick},
+                             {"from", to_string(t.from)},
+                             {"to", to_string(t.to)},
+                             {"reason", to_string(t.reason)},
+                             {"joint", t.joint},
+                             {"detail", t.text()}});
+    extra["transitions_dropped"] = loop->events().dropped();
+    nlohmann::json& counters = extra["backend"] = {{"name", backend->name()}};
+    for (const auto& [k, v] : backend->counters()) counters[k] = v;
+    const std::string members = extra.dump();  // {...}: stats_json takes the members
     std::ofstream out(stats_json_file);
-    out << stats_json(loop->stats(), to_string(sup.state()), to_string(sup.reason()), extra);
+    out << stats_json(loop->stats(), to_string(sup.state()), to_string(sup.reason()),
+                      members.substr(1, members.size() - 2));
     if (!out) {
       std::fprintf(stderr, "sslbpinn-fw: cannot write --stats-json %s\n", stats_json_file.c_str());
       code = code == kExitOk ? kExitRuntime : code;

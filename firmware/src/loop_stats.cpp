@@ -84,6 +84,7 @@ std::string stats_json(const LoopStats& s, std::string_view supervisor_state, st
   j["ticks"] = s.ticks.load();
   j["overruns"] = s.overruns.load();
   j["skipped_periods"] = s.skipped_periods.load();
+  j["stale_ticks"] = s.stale_ticks.load();
   j["latency_us"] = pct(s.wakeup);
   j["compute_us"] = pct(s.compute);
   j["jitter_us"] = {{"min", static_cast<double>(s.jitter_min_ns.load()) / 1000.0},

@@ -82,6 +82,14 @@ bool SafetySupervisor::stop(StopReason why, std::int64_t tick, const char* detai
 
 void SafetySupervisor::disable_result(bool ok, std::int64_t tick, const char* detail) noexcept {
   if (state_ != SupervisorState::safe_stop || ok) return;
+  // Drives that stopped answering cannot confirm the disable: that is the stop's premise, not a
+  // second failure. The zero-torque command and the disable went out; the state stays safe-stop,
+  // and a re-enable runs the whole enable sequence, which succeeds only once the drives answer.
+  if (reason_ == StopReason::stale_feedback) {
+    go(SupervisorState::safe_stop, StopReason::stale_feedback, -1, tick,
+       "disable not confirmed (%s): the drives are unreachable", detail);
+    return;
+  }
   go(SupervisorState::fault, StopReason::disable_failed, -1, tick, "after %s: %s",
      to_string(reason_).data(), detail);
 }

@@ -57,6 +57,8 @@ void SimBackend::write(const std::array<double, 2>& tau, double dt) noexcept {
 
 std::array<double, 2> SimBackend::true_q() const noexcept { return {impl_->plant.q()(0), impl_->plant.q()(1)}; }
 
-std::string SimBackend::summary() const { return "sim.plant_steps=" + std::to_string(impl_->steps) + "\n"; }
+std::vector<std::pair<std::string, std::uint64_t>> SimBackend::counters() const {
+  return {{"plant_steps", impl_->steps}};
+}
 
 }  // namespace sslbpinn::firmware

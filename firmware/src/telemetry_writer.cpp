@@ -33,6 +33,7 @@ struct TelemetryWriter::Impl {
   double e_sum_sq = 0.0;
   std::uint64_t e_count = 0;
   std::uint64_t records = 0;
+  std::vector<Transition> transitions;
   // Status-line window.
   std::array<std::uint64_t, LatencyHistogram::kBins> bins_before{};
   std::uint64_t ticks_before = 0;
@@ -125,12 +126,15 @@ double TelemetryWriter::rms_tracking_error() const noexcept {
   return impl_->e_count == 0 ? std::nan("") : std::sqrt(impl_->e_sum_sq / static_cast<double>(impl_->e_count));
 }
 
+const std::vector<Transition>& TelemetryWriter::transitions() const noexcept { return impl_->transitions; }
+
 bool TelemetryWriter::drain() {
   Impl& m = *impl_;
   bool any = false;
   Transition tr;
   while (m.loop->events().pop(tr)) {
     any = true;
+    m.transitions.push_back(tr);
     if (m.log != nullptr)
       std::fprintf(m.log, "supervisor: tick %lld: %s -> %s (%s): %.*s\n", static_cast<long long>(tr.tick),
                    to_string(tr.from).data(), to_string(tr.to).data(), to_string(tr.reason).data(),

@@ -60,10 +60,13 @@ TEST(CanBackend, PlantGoesSilentSafeStopWithinFiveTicks) {
   plant_thread.join();
 
   const fw::SafetySupervisor& s = loop->supervisor();
-  // Silent drives cannot confirm the disable either: the stop ends as a fault, its cause kept.
-  EXPECT_EQ(s.state(), fw::SupervisorState::fault);
+  // Silent drives cannot confirm the disable either: that is the stop's premise, so the state
+  // stays safe-stop and the unconfirmed disable is logged.
+  EXPECT_EQ(s.state(), fw::SupervisorState::safe_stop);
   EXPECT_EQ(fw::to_string(s.reason()), "stale feedback");
-  EXPECT_EQ(s.last_transition().reason, fw::StopReason::disable_failed);
+  EXPECT_EQ(s.last_transition().from, fw::SupervisorState::safe_stop);
+  EXPECT_NE(s.last_transition().text().find("disable not confirmed"), std::string_view::npos)
+      << s.last_transition().text();
   // The last tick with fresh feedback from both joints, and the tick of the stop.
   fw::TickRecord r;
   std::int64_t last_fresh = -1, ticks = 0;

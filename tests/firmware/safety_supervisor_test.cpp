@@ -192,13 +192,38 @@ TEST(SafetySupervisor, NoResumeWithoutReenable) {
 
 TEST(SafetySupervisor, DisableFailureIsAFault) {
   fw::SafetySupervisor s = running();
-  s.stop(StopReason::stale_feedback, 5, "test");
+  s.stop(StopReason::torque_limit, 5, "test");
   s.disable_result(false, 6, "joint 0 did not confirm idle");
   EXPECT_EQ(s.state(), SupervisorState::fault);
-  EXPECT_EQ(s.reason(), StopReason::stale_feedback);  // the first cause is kept
+  EXPECT_EQ(s.reason(), StopReason::torque_limit);  // the first cause is kept
   EXPECT_EQ(s.last_transition().reason, StopReason::disable_failed);
-  EXPECT_EQ(s.last_transition().text(), "after stale feedback: joint 0 did not confirm idle");
+  EXPECT_EQ(s.last_transition().text(), "after torque limit: joint 0 did not confirm idle");
   EXPECT_FALSE(s.request_reenable(7));
   EXPECT_FALSE(s.stop(StopReason::signal, 8, "x"));
   EXPECT_EQ(s.state(), SupervisorState::fault);
+}
+
+TEST(SafetySupervisor, UnreachableDrivesAfterStaleFeedbackStayInSafeStop) {
+  fw::SafetySupervisor s = running();
+  fw::SafetySupervisor::Input stale;
+  stale.stale_mask = 2;
+  for (int t = 0; t < 4; ++t) s.check(stale, t);
+  ASSERT_EQ(s.state(), SupervisorState::safe_stop);
+  const std::uint64_t n = s.transitions();
+  s.disable_result(false, 4, "joint 1 (id 2): no reply");
+  EXPECT_EQ(s.state(), SupervisorState::safe_stop);
+  EXPECT_EQ(s.reason(), StopReason::stale_feedback);
+  EXPECT_EQ(s.transitions(), n + 1);  // logged
+  EXPECT_EQ(s.last_transition().from, SupervisorState::safe_stop);
+  EXPECT_EQ(s.last_transition().text(), "disable not confirmed (joint 1 (id 2): no reply): the drives are unreachable");
+  EXPECT_FALSE(s.torque_allowed());
+  // Nothing but an explicit re-enable leaves it, and that goes through enabling again.
+  for (int t = 5; t < 50; ++t) s.check(fw::SafetySupervisor::Input{}, t);
+  EXPECT_EQ(s.state(), SupervisorState::safe_stop);
+  EXPECT_TRUE(s.request_reenable(50));
+  EXPECT_EQ(s.state(), SupervisorState::enabling);
+  EXPECT_FALSE(s.torque_allowed());
+  EXPECT_TRUE(s.enable_result(false, 51, "joint 0: no reply to enter motor mode"));
+  EXPECT_EQ(s.state(), SupervisorState::safe_stop);
+  EXPECT_EQ(s.reason(), StopReason::enable_failed);
 }

@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "sslbpinn/hal/can_bus.hpp"
 #include "sslbpinn/hal/joint_actuators.hpp"
@@ -34,8 +36,14 @@ class Backend {
   // After a stop for a bus reason: drop whatever still waits in the interface's TX queue, so no
   // stale command reaches the motors later (CAN.md section 3). Returns what was done.
   virtual std::string flush_tx_queue() { return "nothing queued"; }
-  // key=value counters for the exit summary.
-  [[nodiscard]] virtual std::string summary() const = 0;
+  // The backend's counters (name, value) for the exit summary and the stats JSON.
+  [[nodiscard]] virtual std::vector<std::pair<std::string, std::uint64_t>> counters() const = 0;
+  // "<name>.<counter>=<value>" lines.
+  [[nodiscard]] std::string summary() const {
+    std::string s;
+    for (const auto& [k, v] : counters()) s += std::string(name()) + "." + k + "=" + std::to_string(v) + "\n";
+    return s;
+  }
 
  protected:
   Backend() = default;

@@ -26,7 +26,7 @@ class CanBackend final : public Backend {
   // Link down and up (SIOCSIFFLAGS): the kernel frees the interface's queue. Needs CAP_NET_ADMIN;
   // without it the text says so and how to do it by hand.
   std::string flush_tx_queue() override;
-  [[nodiscard]] std::string summary() const override;
+  [[nodiscard]] std::vector<std::pair<std::string, std::uint64_t>> counters() const override;
   [[nodiscard]] const hal::MotorDriver& driver() const noexcept { return driver_; }
 
  private:

@@ -49,6 +49,9 @@ struct LoopStats {
   std::atomic<std::uint64_t> ticks{0};
   std::atomic<std::uint64_t> overruns{0};       // ticks that ended after the next deadline
   std::atomic<std::uint64_t> skipped_periods{0};  // deadlines given up because of overruns
+  // Ticks in running on which some joint had no fresh feedback (each is within the stale budget
+  // or ends in a safe stop).
+  std::atomic<std::uint64_t> stale_ticks{0};
   // Period jitter: the interval between consecutive wake-ups minus the nominal period.
   std::atomic<std::int64_t> jitter_min_ns{0}, jitter_max_ns{0};
   double jitter_sum_sq = 0.0;  // writer only; read at the end
@@ -58,8 +61,9 @@ struct LoopStats {
   [[nodiscard]] double jitter_rms_us() const noexcept;
 };
 
-// The --stats-json document: ticks, overruns, latency_us, compute_us, jitter_us, supervisor_state,
-// safe_stop_reason (+ extra key/value pairs already formatted as JSON members).
+// The --stats-json document: ticks, overruns, skipped_periods, stale_ticks, latency_us, compute_us,
+// jitter_us, supervisor_state, safe_stop_reason (+ extra key/value pairs already formatted as JSON
+// members).
 [[nodiscard]] std::string stats_json(const LoopStats& s, std::string_view supervisor_state,
                                      std::string_view safe_stop_reason, const std::string& extra_members = {});
 // The summary printed at exit.

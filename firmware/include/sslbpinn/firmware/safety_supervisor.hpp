@@ -93,7 +93,8 @@ class SafetySupervisor {
   bool check(const Input& in, std::int64_t tick) noexcept;
   // Stops from outside the tick (a signal while enabling, say); running/enabling -> safe-stop.
   bool stop(StopReason why, std::int64_t tick, const char* detail) noexcept;
-  // After safe-stop the loop disables the drives: a failure is a fault (no way back).
+  // After safe-stop the loop disables the drives: a failure is a fault (no way back), except after
+  // a stop for stale feedback, where unreachable drives are the premise (stays in safe-stop).
   void disable_result(bool ok, std::int64_t tick, const char* detail) noexcept;
   // safe-stop -> enabling: the explicit re-enable. Refused in fault and after signal/shutdown.
   bool request_reenable(std::int64_t tick) noexcept;

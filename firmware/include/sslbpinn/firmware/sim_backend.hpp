@@ -20,7 +20,7 @@ class SimBackend final : public Backend {
   hal::ActuatorStatus disable(std::int64_t) noexcept override;
   void read(std::int64_t deadline_ns, BackendFeedback& out) noexcept override;
   void write(const std::array<double, 2>& tau, double dt) noexcept override;
-  [[nodiscard]] std::string summary() const override;
+  [[nodiscard]] std::vector<std::pair<std::string, std::uint64_t>> counters() const override;
 
   // The true plant state (no measurement noise).
   [[nodiscard]] std::array<double, 2> true_q() const noexcept;

@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "sslbpinn/firmware/control_loop.hpp"
 
@@ -29,6 +30,8 @@ class TelemetryWriter {
   [[nodiscard]] std::uint64_t rows_written() const noexcept { return rows_.load(); }
   // RMS tracking error |e| over the ticks the controller ran (all drained records).
   [[nodiscard]] double rms_tracking_error() const noexcept;
+  // Every supervisor transition logged so far, in order; complete after stop().
+  [[nodiscard]] const std::vector<Transition>& transitions() const noexcept;
 
  private:
   void loop_thread();
