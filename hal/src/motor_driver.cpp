@@ -190,7 +190,10 @@ ActuatorStatus MotorDriver::write() noexcept {
 
 void MotorDriver::accept_feedback(std::size_t j, double motor_p, double motor_v, double motor_t,
                                   std::int64_t rx_time_ns) noexcept {
-  if ((received_now_ & bit(j)) != 0) ++counters_.duplicate_replies;
+  // A duplicate is a second reply within one read; ODrive estimates streaming in while an enable
+  // or disable waits for its confirmation are not.
+  if (reading_ && (received_in_read_ & bit(j)) != 0) ++counters_.duplicate_replies;
+  received_in_read_ |= bit(j);
   received_now_ |= bit(j);
   awaiting_ &= ~bit(j);
   ++counters_.replies;
@@ -299,6 +302,8 @@ ActuatorStatus MotorDriver::read_until(std::int64_t deadline_ns) noexcept {
   const std::uint32_t all = (1U << config_.joint_count) - 1U;
   // received_now_ holds what came in since the previous read: replies taken in by an enable's
   // confirmation count for the first read after it.
+  reading_ = true;
+  received_in_read_ = 0;
   bool wait_failed = false;
   for (;;) {
     drain();  // everything pending first, so the newest reply is the one kept
@@ -310,6 +315,7 @@ ActuatorStatus MotorDriver::read_until(std::int64_t deadline_ns) noexcept {
       break;
     }
   }
+  reading_ = false;
   const std::uint32_t missing = awaiting_ & all;
   awaiting_ = 0;
   stale_mask_ = all & ~received_now_;

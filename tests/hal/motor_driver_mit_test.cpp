@@ -96,6 +96,20 @@ TEST_F(MitDriverTest, EnableFailsNamingTheMotorThatDidNotAnswer) {
   EXPECT_LT(waited, 200 * kMs);
 }
 
+TEST_F(MitDriverTest, RepliesToTheEnableMakeTheFirstReadFresh) {
+  enable();
+  // No command since the enable: its replies are the newest feedback, and they are fresh.
+  EXPECT_TRUE(driver_->read_until(monotonic_now_ns()).ok());
+  EXPECT_EQ(driver_->stale_mask(), 0U);
+  EXPECT_TRUE(driver_->feedback(0).fresh);
+  EXPECT_TRUE(driver_->feedback(1).fresh);
+  // The next read has nothing new.
+  (void)driver_->read_until(monotonic_now_ns());
+  EXPECT_EQ(driver_->stale_mask(), 0b11U);
+  EXPECT_FALSE(driver_->feedback(0).fresh);
+  EXPECT_EQ(driver_->counters().duplicate_replies, 0U);
+}
+
 TEST_F(MitDriverTest, DisableSendsExitMotorMode) {
   enable();
   plant_.start();

@@ -231,5 +231,22 @@ TEST(OdriveDriverConfig, NodeIdOutOfRangeIsNamed) {
   EXPECT_EQ(r.error().message, "joints[1].motor_id = 64: ODrive node id must be 0..63");
 }
 
+TEST_F(OdriveDriverTest, EstimatesStreamingDuringTheEnableAreNotDuplicates) {
+  enable();
+  const std::uint64_t during_enable = driver_->counters().replies;
+  EXPECT_EQ(driver_->counters().duplicate_replies, 0U);
+  // Several estimates per axis due in one read: all but one per axis are duplicates.
+  (void)driver_->write();
+  for (int i = 0; i < 3; ++i) {
+    sim_time_ += kMs;
+    plant_.pump(sim_time_);
+  }
+  (void)driver_->read_until(monotonic_now_ns() + 2 * kMs);
+  const std::uint64_t in_read = driver_->counters().replies - during_enable;
+  EXPECT_GE(in_read, 6U);
+  EXPECT_EQ(driver_->counters().duplicate_replies, in_read - 2U);
+  EXPECT_EQ(driver_->stale_mask(), 0U);
+}
+
 }  // namespace
 }  // namespace sslbpinn::hal

@@ -105,6 +105,8 @@ class MotorDriver final : public JointActuators {
   std::array<std::uint8_t, kMaxJoints> axis_state_{};
   std::uint32_t awaiting_{0};         // joints whose reply this read still expects
   std::uint32_t received_now_{0};     // joints with feedback since the previous read
+  std::uint32_t received_in_read_{0}; // joints with feedback within the current read (duplicates)
+  bool reading_{false};               // inside read_until
   std::uint32_t stale_mask_{0};
   std::uint32_t heartbeat_seen_{0};   // ODrive joints with a heartbeat since the last enable/disable
   std::uint32_t consecutive_tx_drops_{0};
