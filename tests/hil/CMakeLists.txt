@@ -192,3 +192,69 @@ if(TARGET sslbpinn_can_plant)
     ICOUNT_SHIFT 1
     CHECK hil_tracking_check --protocol mit --error-frame-at-s 0.2)
 endif()
+
+# ------------------------------------------------------------------ the firmware end to end
+if(TARGET hil_portable AND TARGET sslbpinn_fw)
+  # Baseline-ISA copies of the configuration and runtime libraries for a static sslbpinn-fw.
+  # toml++ is used header-only: the build machine has no static libtomlplusplus.
+  set(_hil_fw_src)
+  foreach(lib sslbpinn_config sslbpinn_fw)
+    get_target_property(_src ${lib} SOURCES)
+    get_target_property(_dir ${lib} SOURCE_DIR)
+    foreach(s IN LISTS _src)
+      if(IS_ABSOLUTE "${s}")
+        list(APPEND _hil_fw_src ${s})
+      else()
+        list(APPEND _hil_fw_src ${_dir}/${s})
+      endif()
+    endforeach()
+  endforeach()
+  get_target_property(_toml_inc tomlplusplus::tomlplusplus INTERFACE_INCLUDE_DIRECTORIES)
+  add_library(hil_portable_fw STATIC ${_hil_fw_src})
+  target_include_directories(hil_portable_fw PUBLIC
+    $<TARGET_PROPERTY:sslbpinn_fw,INTERFACE_INCLUDE_DIRECTORIES>)
+  target_include_directories(hil_portable_fw SYSTEM PRIVATE ${_toml_inc})
+  target_compile_definitions(hil_portable_fw PRIVATE TOML_HEADER_ONLY=1)
+  target_link_libraries(hil_portable_fw PUBLIC hil_portable PRIVATE nlohmann_json::nlohmann_json CLI11::CLI11)
+  sslbpinn_warnings(hil_portable_fw)
+  if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+    target_compile_options(hil_portable_fw PRIVATE -march=x86-64 -mtune=generic)
+  endif()
+
+  add_executable(hil_sslbpinn_fw ${PROJECT_SOURCE_DIR}/firmware/fw/main.cpp)
+  set_target_properties(hil_sslbpinn_fw PROPERTIES OUTPUT_NAME sslbpinn-fw)
+  target_link_libraries(hil_sslbpinn_fw PRIVATE hil_portable_fw)
+  sslbpinn_warnings(hil_sslbpinn_fw)
+  sslbpinn_hil_static(hil_sslbpinn_fw)
+
+  add_executable(hil_fw_check hil_fw_check.cpp)
+  target_include_directories(hil_fw_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(hil_fw_check PRIVATE sslbpinn_hal nlohmann_json::nlohmann_json)
+  sslbpinn_warnings(hil_fw_check)
+
+  # The firmware against the plant over vcan, one fault each (3 s of virtual time, 1 kHz).
+  set(_fw_data ${CMAKE_CURRENT_SOURCE_DIR}/config/fw-hil-mit.toml ${CMAKE_CURRENT_SOURCE_DIR}/config/fw-hil-odrive.toml)
+  foreach(proto mit odrive)
+    sslbpinn_add_hil_test(fw_kill_restart_${proto}
+      GUEST_SCRIPT hil_fw_faults.sh
+      BINS hil_sslbpinn_plant hil_sslbpinn_fw
+      DATA ${_fw_data}
+      ARGS kill_restart ${proto} 3
+      ICOUNT_SHIFT 1
+      CHECK hil_fw_check --scenario kill_restart --protocol ${proto} --seconds 3)
+  endforeach()
+  sslbpinn_add_hil_test(fw_delay_mit
+    GUEST_SCRIPT hil_fw_faults.sh
+    BINS hil_sslbpinn_plant hil_sslbpinn_fw
+    DATA ${_fw_data}
+    ARGS delay mit 2
+    ICOUNT_SHIFT 1
+    CHECK hil_fw_check --scenario delay --protocol mit --seconds 2)
+  sslbpinn_add_hil_test(fw_bus_off_mit
+    GUEST_SCRIPT hil_fw_faults.sh
+    BINS hil_sslbpinn_plant hil_sslbpinn_fw
+    DATA ${_fw_data}
+    ARGS bus_off mit 2
+    ICOUNT_SHIFT 1
+    CHECK hil_fw_check --scenario bus_off --protocol mit --seconds 2)
+endif()

@@ -24,17 +24,23 @@ hil_wait_receivers() {
   done
 }
 
-# hil_candump_start FILE [candump options]: record every frame on $HIL_IFACE in candump -L
-# format (-d: socket drops are reported as DROPCOUNT lines, which a log parser rejects).
-# Returns once candump's socket is bound, so no frame sent afterwards is missed.
+# hil_candump_start FILE [--errors] [candump options]: record every frame on $HIL_IFACE in
+# candump -L format (-d: socket drops are reported as DROPCOUNT lines, which a log parser
+# rejects); --errors records error frames too. Returns once candump's socket is bound, so no
+# frame sent afterwards is missed.
 hil_candump_start() {
   _hil_file=$1
   shift
+  _hil_spec=$HIL_IFACE
+  if [ "${1:-}" = --errors ]; then
+    _hil_spec="$HIL_IFACE,0:0,#FFFFFFFF"  # all data frames and every error class
+    shift
+  fi
   _hil_before=$(hil_receivers "$HIL_IFACE")
   if [ "$(id -u)" = 0 ]; then
     set -- -r 8388608 "$@"  # a big receive buffer (SO_RCVBUFFORCE needs CAP_NET_ADMIN)
   fi
-  candump -L -d "$@" "$HIL_IFACE" >"$_hil_file" &
+  candump -L -d "$@" "$_hil_spec" >"$_hil_file" &
   HIL_CANDUMP_PID=$!
   if ! hil_wait_receivers "$HIL_IFACE" $((_hil_before + 1)) 10; then
     kill "$HIL_CANDUMP_PID" 2>/dev/null

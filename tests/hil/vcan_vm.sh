@@ -44,7 +44,7 @@
 #   * $HIL_OUT   write result files here; its whole content is copied back to --out.
 #                guest.log (the script's stdout+stderr) and vm-* are reserved names.
 #   * $HIL_MODE  vm-icount | vm-realtime | native: tighten timing assertions only in vm-icount.
-#   * $HIL_LIB   sh helpers (hil_guest_lib.sh) to source: hil_candump_start FILE [candump args]
+#   * $HIL_LIB   sh helpers (hil_guest_lib.sh) to source: hil_candump_start FILE [--errors] [candump args]
 #                / hil_candump_stop (a candump -L recording that listens before the start call
 #                returns and has drained its socket before the stop call kills it),
 #                hil_receivers IFACE / hil_wait_receivers IFACE N [TIMEOUT_S] (count of CAN
