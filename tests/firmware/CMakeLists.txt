@@ -15,6 +15,8 @@ sslbpinn_add_test(control_loop_test SOURCES control_loop_test.cpp LIBS sslbpinn_
 target_compile_definitions(control_loop_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 sslbpinn_add_test(can_backend_test SOURCES can_backend_test.cpp LIBS sslbpinn_fw sslbpinn_can_plant)
 target_compile_definitions(can_backend_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
+sslbpinn_add_test(control_loop_hold_test SOURCES control_loop_hold_test.cpp LIBS sslbpinn_fw)
+target_compile_definitions(control_loop_hold_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 # Tests whose premise is real-time speed (10 kHz throughput, a plant thread on real time) carry the
 # label realtime as well: the sanitizer and emulated test presets leave it out. The discovered
 # tests exist only at ctest time, so the label is set by a script ctest reads after their lists.

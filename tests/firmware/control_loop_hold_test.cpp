@@ -1,0 +1,148 @@
+// The control loop's stop, hold and re-enable over a scripted backend on a virtual clock: which
+// ticks command torque, when the drives are disabled and enabled again, and that a hold in
+// safe-stop still ends with the run's duration. Deterministic: no real time involved.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "sslbpinn/firmware/control_loop.hpp"
+#include "sslbpinn/firmware/sim_backend.hpp"
+
+namespace fw = sslbpinn::firmware;
+namespace hal = sslbpinn::hal;
+
+namespace {
+
+// Time passes only in sleep_until.
+class VirtualClock final : public hal::Clock {
+ public:
+  [[nodiscard]] std::int64_t now_ns() const noexcept override { return now_; }
+  void sleep_until(std::int64_t deadline_ns) noexcept override { now_ = std::max(now_, deadline_ns); }
+
+ private:
+  std::int64_t now_ = 1'000'000'000;
+};
+
+// The in-process plant, with the drives going silent for the reads in [silent_from, silent_to):
+// stale joints, and enable/disable unconfirmed. Every call is logged by read index.
+class ScriptedBackend final : public fw::Backend {
+ public:
+  ScriptedBackend(const fw::FwConfig& cfg, std::int64_t silent_from, std::int64_t silent_to,
+                  std::int64_t reenable_at, fw::LoopRequests& rq)
+      : sim_(cfg), silent_from_(silent_from), silent_to_(silent_to), reenable_at_(reenable_at), rq_(&rq) {}
+
+  [[nodiscard]] std::string_view name() const noexcept override { return "scripted"; }
+  hal::ActuatorStatus enable(std::int64_t d) noexcept override {
+    enables.push_back(reads);
+    return silent(reads) ? hal::ActuatorStatus::failure(hal::ActuatorError::no_reply, 0, "silent") : sim_.enable(d);
+  }
+  hal::ActuatorStatus disable(std::int64_t d) noexcept override {
+    disables.push_back(reads);
+    return silent(reads) ? hal::ActuatorStatus::failure(hal::ActuatorError::no_reply, 0, "silent") : sim_.disable(d);
+  }
+  void read(std::int64_t d, fw::BackendFeedback& out) noexcept override {
+    const std::int64_t tick = reads++;
+    sim_.read(d, out);
+    if (silent(tick)) out.stale_mask = 0b11;
+    if (tick == reenable_at_) rq_->reenable.store(true);  // what SIGUSR1 does
+    if (tick == 3000) rq_->stop.store(true);  // a loop that ignores its duration fails, not hangs
+  }
+  void write(const std::array<double, 2>& tau, double dt) noexcept override {
+    writes.push_back({reads - 1, tau[0]});
+    sim_.write(tau, dt);
+  }
+  [[nodiscard]] std::vector<std::pair<std::string, std::uint64_t>> counters() const override {
+    return {{"reads", static_cast<std::uint64_t>(reads)}};
+  }
+
+  struct Write {
+    std::int64_t tick;
+    double tau0;
+  };
+  std::int64_t reads = 0;  // reads so far: the tick of the next read
+  std::vector<Write> writes;
+  std::vector<std::int64_t> enables, disables;  // reads done when called
+
+ private:
+  [[nodiscard]] bool silent(std::int64_t tick) const noexcept { return tick >= silent_from_ && tick < silent_to_; }
+  fw::SimBackend sim_;
+  std::int64_t silent_from_, silent_to_, reenable_at_;
+  fw::LoopRequests* rq_;
+};
+
+fw::FwConfig hold_config() {
+  fw::FwConfig c = fw::load_fw_config(std::string(SSLBPINN_FW_CONFIG_DIR) + "/fw-sim.toml");
+  c.loop.rate = 1000.0;
+  c.loop.duration = 1.0;
+  c.safety.stale_ticks = 3;
+  c.safety.on_safe_stop = fw::OnSafeStop::hold;
+  c.telemetry.status = false;
+  for (fw::JointConfig& j : c.joints) j.torque_max = 1000.0;
+  return c;
+}
+
+fw::WeightSet small_weights(const fw::WeightCounts& n) {
+  fw::WeightSet w;
+  w.M.assign(n.M, 0.1);
+  w.C.assign(n.C, 0.1);
+  w.F.assign(n.F, 0.1);
+  return w;
+}
+
+}  // namespace
+
+TEST(ControlLoopHold, StaleStopHoldsWithoutTorqueUntilTheReenableThenRunsToTheEnd) {
+  const fw::FwConfig cfg = hold_config();
+  fw::LoopRequests rq;
+  // The drives are silent on ticks 300..339; SIGUSR1 arrives during tick 500.
+  ScriptedBackend b(cfg, 300, 340, 500, rq);
+  VirtualClock clock;
+  fw::ControlLoop loop(cfg, b, clock);
+  loop.set_weights(small_weights(loop.weight_counts()));
+  ASSERT_TRUE(loop.enable());
+  loop.run(rq);
+
+  // Stale on ticks 300, 301, 302, 303: the fourth is more than stale_ticks = 3 -> stop at 303,
+  // which sends zero torque; the silent drives cannot confirm the disable.
+  const fw::SafetySupervisor& s = loop.supervisor();
+  EXPECT_EQ(loop.tick_count(), 1000);
+  EXPECT_EQ(s.state(), fw::SupervisorState::safe_stop);
+  EXPECT_EQ(s.reason(), fw::StopReason::shutdown);
+  ASSERT_EQ(b.disables.size(), 2U);
+  EXPECT_EQ(b.disables[0], 304);  // right after tick 303
+  ASSERT_EQ(b.enables.size(), 2U);
+  EXPECT_EQ(b.enables[1], 501);  // after tick 500, at the request, not when the drives came back (340)
+  std::int64_t last_torque_before = -1, first_after = -1, zero_at = -1;
+  std::size_t in_hold = 0;
+  for (const auto& w : b.writes) {
+    if (w.tick < 303) last_torque_before = w.tick;
+    if (w.tick == 303) zero_at = w.tau0 == 0.0 ? 303 : -1;
+    if (w.tick > 303 && w.tick <= 500) ++in_hold;
+    if (w.tick > 500 && first_after < 0) first_after = w.tick;
+  }
+  EXPECT_EQ(last_torque_before, 302);
+  EXPECT_EQ(zero_at, 303);
+  EXPECT_EQ(in_hold, 0U) << "nothing is sent while holding in safe-stop";
+  EXPECT_EQ(first_after, 501);
+  EXPECT_EQ(b.writes.back().tick, 999);  // the shutdown tick's zero torque
+  EXPECT_EQ(b.writes.back().tau0, 0.0);
+  EXPECT_EQ(loop.stats().stale_ticks.load(), 4U);
+}
+
+TEST(ControlLoopHold, AHoldWithoutReenableEndsWithTheDuration) {
+  const fw::FwConfig cfg = hold_config();
+  fw::LoopRequests rq;
+  ScriptedBackend b(cfg, 300, 340, -1, rq);
+  VirtualClock clock;
+  fw::ControlLoop loop(cfg, b, clock);
+  loop.set_weights(small_weights(loop.weight_counts()));
+  ASSERT_TRUE(loop.enable());
+  loop.run(rq);
+  EXPECT_EQ(loop.tick_count(), 1000);
+  EXPECT_EQ(loop.supervisor().state(), fw::SupervisorState::safe_stop);
+  EXPECT_EQ(loop.supervisor().reason(), fw::StopReason::stale_feedback);
+  EXPECT_EQ(b.enables.size(), 1U);
+  EXPECT_EQ(b.writes.back().tick, 303);
+}
