@@ -250,6 +250,13 @@ if(TARGET hil_portable AND TARGET sslbpinn_fw)
     ARGS delay mit 2
     ICOUNT_SHIFT 1
     CHECK hil_fw_check --scenario delay --protocol mit --seconds 2)
+  sslbpinn_add_hil_test(fw_delay_short_mit
+    GUEST_SCRIPT hil_fw_faults.sh
+    BINS hil_sslbpinn_plant hil_sslbpinn_fw
+    DATA ${_fw_data}
+    ARGS delay_short mit 2
+    ICOUNT_SHIFT 1
+    CHECK hil_fw_check --scenario delay_short --protocol mit --seconds 2)
   sslbpinn_add_hil_test(fw_bus_off_mit
     GUEST_SCRIPT hil_fw_faults.sh
     BINS hil_sslbpinn_plant hil_sslbpinn_fw

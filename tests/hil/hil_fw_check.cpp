@@ -2,7 +2,7 @@
 // fault (see hil_fw_faults.sh). It reads what the firmware says of itself (stats.json, fw.log,
 // fw.csv, its exit status) and checks it against what was on the bus (candump.log).
 //
-// usage: hil_fw_check --scenario kill_restart|delay|bus_off --protocol mit|odrive --seconds S
+// usage: hil_fw_check --scenario kill_restart|delay|delay_short|bus_off --protocol mit|odrive --seconds S
 //        (run in the result directory)
 //
 // The bus is read as rounds: one torque command per joint per tick while running, so round i of
@@ -12,6 +12,9 @@
 //     is a; the tick that read its answer, a + 1, is the last with fresh feedback. The stop tick
 //     must be the segment's last round (its torque is zero), and the reaction time in ticks is
 //     stop - (a + 1): stale_ticks + 1 = 4 here, within the 5 the firmware promises.
+//   * replies delayed 2.5 ms (delay_short), within the stale budget: the two reads after the onset
+//     find nothing (stale_ticks 2, 4 missing replies), then each read gets a reply 3 periods
+//     old; no stop, the run ends with its duration.
 //   * bus-off: the error frame follows round c - 1; tick c reads it and stops (reaction 1) and no
 //     torque command goes out after the error frame.
 //   * plant restarted (kill_restart): no frame to the drives between the stop's disable and the
@@ -266,9 +269,10 @@ int run(int argc, char** argv) {
     else if (a == "--seconds") seconds = std::strtod(argv[i + 1], nullptr);
     else throw std::runtime_error("unknown argument " + std::string(a));
   }
-  if ((scenario != "kill_restart" && scenario != "delay" && scenario != "bus_off") ||
+  if ((scenario != "kill_restart" && scenario != "delay" && scenario != "delay_short" && scenario != "bus_off") ||
       (protocol != "mit" && protocol != "odrive") || !(seconds > 0.0))
-    throw std::runtime_error("usage: hil_fw_check --scenario kill_restart|delay|bus_off --protocol mit|odrive --seconds S");
+    throw std::runtime_error(
+        "usage: hil_fw_check --scenario kill_restart|delay|delay_short|bus_off --protocol mit|odrive --seconds S");
   const bool mit = protocol == "mit";
 
   const json stats = json::parse(read_text("stats.json"));
@@ -298,7 +302,7 @@ int run(int argc, char** argv) {
   const json& be = stats["backend"];
   for (const char* k : {"wrong_id", "unknown_motor", "malformed", "out_of_range", "duplicate_replies", "drive_faults"}) {
     // Delayed replies pile up: after the stop several come in between two reads.
-    if (scenario == "delay" && std::string_view(k) == "duplicate_replies") continue;
+    if (scenario.starts_with("delay") && std::string_view(k) == "duplicate_replies") continue;
     check(be.value(k, std::int64_t{-1}) == 0, std::string("backend.") + k + " = " + std::to_string(be.value(k, std::int64_t{-1})));
   }
   check(is(transition(stats, 0), "init", "enabling", "none") && is(transition(stats, 1), "enabling", "running", "none"),
@@ -387,6 +391,25 @@ int run(int argc, char** argv) {
           std::to_string(late_feedback) + " late replies arrive after the disable");
     check(stats.value("stale_ticks", std::int64_t{-1}) == reaction, "stale_ticks = " + std::to_string(reaction));
     std::fprintf(stderr, "hil_fw_check: replies delayed past the deadline -> safe-stop in %d ticks\n", reaction);
+  } else if (scenario == "delay_short") {
+    check(is(transition(stats, 2), "running", "safe-stop", "shutdown") && stats["transitions"].size() == 3,
+          "replies delayed 2.5 ms: no stop until the end of the run: " + describe(transition(stats, 2)));
+    check(status == 0, "exit status " + std::to_string(status) + " (0)");
+    const auto stale = stats.value("stale_ticks", std::int64_t{-1});
+    const auto missing = be.value("missing_replies", std::int64_t{-1});
+    check(stale == 2 && missing == 4, "stale_ticks " + std::to_string(stale) + " (2), missing replies " +
+                                          std::to_string(missing) + " (4): the two reads after the onset");
+    check(seg.size() == 1, "one enable..disable segment");
+    if (seg.empty()) return 1;
+    std::size_t first_late = seg[0].rounds.size();
+    for (std::size_t k = 0; k < seg[0].rounds.size() && first_late == seg[0].rounds.size(); ++k)
+      if (!answered(ev, seg[0], k)) first_late = k;
+    check(first_late + 2 < seg[0].rounds.size() && std::llabs(static_cast<std::int64_t>(first_late) - 1000) <= 2,
+          "the delay begins at round " + std::to_string(first_late) + " (plant time 1.0 s = round 1000)");
+    const double e_end = rms_e("fw.csv", seconds - 0.5, seconds);
+    check(e_end < 0.05, "tracking on 2.5 ms old feedback: RMS |e| over the last 0.5 s " + str(e_end) + " rad (< 0.05)");
+    std::fprintf(stderr, "hil_fw_check: replies delayed 2.5 ms: %lld stale ticks, no stop, RMS |e| last 0.5 s %.4f rad\n",
+                 static_cast<long long>(stale), e_end);
   } else {
     const json& stop = transition(stats, 2);
     check(is(stop, "running", "safe-stop", "bus-off"), "the error frame: running -> safe-stop (bus-off): " + describe(stop));

@@ -7,8 +7,9 @@
 #   kill_restart  the plant is killed (SIGKILL) 0.5 s after the firmware runs; once the firmware is
 #                 in safe-stop a new plant is started; after 0.3 s of it the firmware gets SIGUSR1
 #                 (re-enable) and runs to the end of SECONDS.
-#   delay         from plant time 1.0 s every frame of the plant is held DELAY_US (default 5000 us,
-#                 more than stale_ticks periods).
+#   delay         from plant time 1.0 s every frame of the plant is held 5 ms (more than
+#                 stale_ticks periods).
+#   delay_short   the same with 2.5 ms, within the stale budget.
 #   bus_off       the plant sends a bus-off error frame at plant time 1.0 s.
 # What the script does is also put on the bus as marker frames (ID 0x7F0, one byte: 1 plant
 # killed, 2 new plant started, 3 re-enable requested), so candump.log orders them with the traffic;
@@ -47,7 +48,8 @@ start_plant() {  # start_plant NAME [fault options]
 : >"$HIL_OUT/events.txt"
 case $scenario in
   kill_restart) start_plant plant ;;
-  delay)        start_plant plant --delay-us "${DELAY_US:-5000}" --delay-from-s 1.0 ;;
+  delay)        start_plant plant --delay-us 5000 --delay-from-s 1.0 ;;
+  delay_short)  start_plant plant --delay-us 2500 --delay-from-s 1.0 ;;
   bus_off)      start_plant plant --error-frame-at-s 1.0 ;;
   *)            hil_log "unknown scenario '$scenario'"; exit 2 ;;
 esac
