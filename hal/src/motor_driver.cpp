@@ -344,8 +344,9 @@ bool MotorDriver::confirmed(Confirm what, std::size_t j) const noexcept {
   switch (what) {
     case Confirm::reply: return (awaiting_ & bit(j)) == 0;
     case Confirm::closed_loop:
+      // An estimate too: the first tick after the enable must not run on a state never received.
       return (heartbeat_seen_ & bit(j)) != 0 && axis_state_[j] == odrive::kAxisStateClosedLoop &&
-             feedback_[j].drive_error == 0;
+             feedback_[j].drive_error == 0 && (received_now_ & bit(j)) != 0;
     case Confirm::idle:
       return (heartbeat_seen_ & bit(j)) != 0 && axis_state_[j] == odrive::kAxisStateIdle;
   }
@@ -377,6 +378,13 @@ ActuatorStatus MotorDriver::wait_confirm(Confirm what, std::int64_t deadline_ns,
       return ActuatorStatus::failure(ActuatorError::no_reply, static_cast<int>(j),
                                      "joint %zu (node %" PRIu32 "): no heartbeat after %s before the deadline "
                                      "(heartbeats come every 100 ms by default)",
+                                     j, id, step);
+    }
+    if (what == Confirm::closed_loop && axis_state_[j] == odrive::kAxisStateClosedLoop &&
+        feedback_[j].drive_error == 0) {
+      return ActuatorStatus::failure(ActuatorError::no_reply, static_cast<int>(j),
+                                     "joint %zu (node %" PRIu32 "): in closed loop after %s, but no encoder "
+                                     "estimate before the deadline (set encoder_rate_ms, e.g. 1)",
                                      j, id, step);
     }
     return ActuatorStatus::failure(ActuatorError::drive_fault, static_cast<int>(j),

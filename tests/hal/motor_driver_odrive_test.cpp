@@ -1,9 +1,11 @@
 // MotorDriver with ODrive axes over the virtual bus: enable/disable sequences, mapping, staleness, faults.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <thread>
 
 #include "drive_plant.hpp"
 #include "sslbpinn/hal/motor_driver.hpp"
@@ -107,6 +109,29 @@ TEST_F(OdriveDriverTest, EnableReportsAnAxisWithoutHeartbeat) {
   EXPECT_NE(s.what().find("joint 1 (node 5): no heartbeat after Set_Axis_State(closed loop)"), std::string_view::npos)
       << s.what();
   EXPECT_FALSE(driver_->enabled());
+}
+
+TEST(OdriveDriverEnable, NeedsAnEncoderEstimateBesidesTheClosedLoopHeartbeat) {
+  // Estimates every 10 s: the axes go into closed loop, but no state arrives before the deadline.
+  sim::VirtualCanLink link{64};
+  DrivePlant plant{link.device()};
+  plant.add_odrive(OdriveEmulatorConfig{0, 5 * kMs, 10'000 * kMs, 0, 20.0});
+  plant.add_odrive(OdriveEmulatorConfig{5, 5 * kMs, 10'000 * kMs, 0, 20.0});
+  Result<MotorDriver> d = MotorDriver::create(link.host(), odrive_config());
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  MotorDriver driver = std::move(d).value();
+  plant.start();
+  // The first estimates go out at once; they are from before the request and do not count.
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  (void)driver.read_until(monotonic_now_ns());
+  ASSERT_EQ(driver.stale_mask(), 0U);
+  const ActuatorStatus s = driver.enable(monotonic_now_ns() + 40 * kMs);
+  plant.stop();
+  EXPECT_EQ(s.error, ActuatorError::no_reply);
+  EXPECT_NE(s.what().find("in closed loop after Set_Axis_State(closed loop), but no encoder estimate"),
+            std::string_view::npos)
+      << s.what();
+  EXPECT_FALSE(driver.enabled());
 }
 
 TEST_F(OdriveDriverTest, EnableReportsAnAxisThatStaysIdleWithItsError) {
