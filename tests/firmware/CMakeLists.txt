@@ -17,11 +17,14 @@ sslbpinn_add_test(can_backend_test SOURCES can_backend_test.cpp LIBS sslbpinn_fw
 target_compile_definitions(can_backend_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 sslbpinn_add_test(control_loop_hold_test SOURCES control_loop_hold_test.cpp LIBS sslbpinn_fw)
 target_compile_definitions(control_loop_hold_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
-# Tests whose premise is real-time speed (10 kHz throughput, a plant thread on real time) carry the
-# label realtime as well: the sanitizer and emulated test presets leave it out. The discovered
-# tests exist only at ctest time, so the label is set by a script ctest reads after their lists.
+# Tests whose premise is real-time speed (1 and 10 kHz on the wall clock, a plant thread on real
+# time) carry the label realtime as well: the sanitizer and emulated test presets leave it out
+# (under load the emulated 1 kHz run once skipped 50 periods on its third tick and hit the torque
+# limit). The discovered tests exist only at ctest time, so the label is set by a script ctest
+# reads after their lists.
 file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/realtime_labels.cmake CONTENT [[
-set_tests_properties(ControlLoop.SimHalfASecondAt10kHz CanBackend.PlantGoesSilentSafeStopWithinFiveTicks
+set_tests_properties(ControlLoop.SimTwoSecondsAt1kHz ControlLoop.SimHalfASecondAt10kHz
+                     CanBackend.PlantGoesSilentSafeStopWithinFiveTicks
                      PROPERTIES LABELS "unit;realtime")
 ]])
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/realtime_labels.cmake)
