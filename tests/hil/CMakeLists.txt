@@ -33,15 +33,19 @@ if(NOT SSLBPINN_HIL_MODE STREQUAL "auto")  # else run_hil.sh honours $SSLBPINN_H
   set(_hil_mode_args --mode ${SSLBPINN_HIL_MODE})
 endif()
 
+# sslbpinn_hil_baseline_isa(<target>): compile for the baseline x86-64 ISA, because
+# -march=native may emit AVX-512, which qemu's TCG cannot run.
 # sslbpinn_hil_static(<target>): a program that runs inside the HIL VM. Static, so the guest
-# needs no libraries; the baseline x86-64 ISA, because -march=native may emit AVX-512, which
-# qemu's TCG cannot run.
-function(sslbpinn_hil_static target)
-  target_link_options(${target} PRIVATE -static)
-  target_link_libraries(${target} PRIVATE Threads::Threads)
+# needs no libraries, and baseline ISA.
+function(sslbpinn_hil_baseline_isa target)
   if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
     target_compile_options(${target} PRIVATE -march=x86-64 -mtune=generic)
   endif()
+endfunction()
+function(sslbpinn_hil_static target)
+  target_link_options(${target} PRIVATE -static)
+  target_link_libraries(${target} PRIVATE Threads::Threads)
+  sslbpinn_hil_baseline_isa(${target})
 endfunction()
 
 add_executable(hil_vcan_echo vcan_echo.cpp)
@@ -121,22 +125,29 @@ sslbpinn_add_hil_test(vcan_echo_smoke
   ARGS 5
   CHECK hil_vcan_echo_check --log candump.log --summary vcan_echo.summary)
 
+# sslbpinn_hil_sources(<var> <library>...): the absolute paths of the libraries' sources, to
+# compile them again for the VM.
+function(sslbpinn_hil_sources var)
+  set(out)
+  foreach(lib IN LISTS ARGN)
+    get_target_property(src ${lib} SOURCES)
+    get_target_property(dir ${lib} SOURCE_DIR)
+    foreach(s IN LISTS src)
+      if(IS_ABSOLUTE "${s}")
+        list(APPEND out ${s})
+      else()
+        list(APPEND out ${dir}/${s})
+      endif()
+    endforeach()
+  endforeach()
+  set(${var} ${out} PARENT_SCOPE)
+endfunction()
+
 # ------------------------------------------------------------------ tracking: plant + controller
 if(TARGET sslbpinn_can_plant)
   # Baseline-ISA copies of the libraries the VM programs link (the regular ones may be built
   # with -march=native, which qemu's CPU cannot run).
-  set(_hil_portable_src)
-  foreach(lib sslbpinn_hal sslbpinn_sim_can sslbpinn_can_plant)
-    get_target_property(_src ${lib} SOURCES)
-    get_target_property(_dir ${lib} SOURCE_DIR)
-    foreach(s IN LISTS _src)
-      if(IS_ABSOLUTE "${s}")
-        list(APPEND _hil_portable_src ${s})
-      else()
-        list(APPEND _hil_portable_src ${_dir}/${s})
-      endif()
-    endforeach()
-  endforeach()
+  sslbpinn_hil_sources(_hil_portable_src sslbpinn_hal sslbpinn_sim_can sslbpinn_can_plant)
   add_library(hil_portable STATIC ${_hil_portable_src})
   target_include_directories(hil_portable PUBLIC
     $<TARGET_PROPERTY:sslbpinn_hal,INTERFACE_INCLUDE_DIRECTORIES>
@@ -144,9 +155,7 @@ if(TARGET sslbpinn_can_plant)
     $<TARGET_PROPERTY:sslbpinn_can_plant,INTERFACE_INCLUDE_DIRECTORIES>)
   target_link_libraries(hil_portable PUBLIC sslbpinn_sim_hal Threads::Threads)
   sslbpinn_warnings(hil_portable)
-  if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
-    target_compile_options(hil_portable PRIVATE -march=x86-64 -mtune=generic)
-  endif()
+  sslbpinn_hil_baseline_isa(hil_portable)
 
   # sslbpinn-plant, static, for the VM.
   add_executable(hil_sslbpinn_plant ${PROJECT_SOURCE_DIR}/sim_hal/plant/main.cpp)
@@ -197,18 +206,7 @@ endif()
 if(TARGET hil_portable AND TARGET sslbpinn_fw)
   # Baseline-ISA copies of the configuration and runtime libraries for a static sslbpinn-fw.
   # toml++ is used header-only: the build machine has no static libtomlplusplus.
-  set(_hil_fw_src)
-  foreach(lib sslbpinn_config sslbpinn_fw)
-    get_target_property(_src ${lib} SOURCES)
-    get_target_property(_dir ${lib} SOURCE_DIR)
-    foreach(s IN LISTS _src)
-      if(IS_ABSOLUTE "${s}")
-        list(APPEND _hil_fw_src ${s})
-      else()
-        list(APPEND _hil_fw_src ${_dir}/${s})
-      endif()
-    endforeach()
-  endforeach()
+  sslbpinn_hil_sources(_hil_fw_src sslbpinn_config sslbpinn_fw)
   get_target_property(_toml_inc tomlplusplus::tomlplusplus INTERFACE_INCLUDE_DIRECTORIES)
   add_library(hil_portable_fw STATIC ${_hil_fw_src})
   target_include_directories(hil_portable_fw PUBLIC
@@ -217,9 +215,7 @@ if(TARGET hil_portable AND TARGET sslbpinn_fw)
   target_compile_definitions(hil_portable_fw PRIVATE TOML_HEADER_ONLY=1)
   target_link_libraries(hil_portable_fw PUBLIC hil_portable PRIVATE nlohmann_json::nlohmann_json CLI11::CLI11)
   sslbpinn_warnings(hil_portable_fw)
-  if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
-    target_compile_options(hil_portable_fw PRIVATE -march=x86-64 -mtune=generic)
-  endif()
+  sslbpinn_hil_baseline_isa(hil_portable_fw)
 
   add_executable(hil_sslbpinn_fw ${PROJECT_SOURCE_DIR}/firmware/fw/main.cpp)
   set_target_properties(hil_sslbpinn_fw PROPERTIES OUTPUT_NAME sslbpinn-fw)
@@ -232,36 +228,21 @@ if(TARGET hil_portable AND TARGET sslbpinn_fw)
   target_link_libraries(hil_fw_check PRIVATE sslbpinn_hal nlohmann_json::nlohmann_json)
   sslbpinn_warnings(hil_fw_check)
 
-  # The firmware against the plant over vcan, one fault each (3 s of virtual time, 1 kHz).
+  # The firmware against the plant over vcan, one fault each (virtual time, 1 kHz):
+  # <test name> <scenario> <protocol> <seconds>.
   set(_fw_data ${CMAKE_CURRENT_SOURCE_DIR}/config/fw-hil-mit.toml ${CMAKE_CURRENT_SOURCE_DIR}/config/fw-hil-odrive.toml)
-  foreach(proto mit odrive)
-    sslbpinn_add_hil_test(fw_kill_restart_${proto}
+  foreach(t "kill_restart_mit;kill_restart;mit;3" "kill_restart_odrive;kill_restart;odrive;3"
+            "delay_mit;delay;mit;2" "delay_short_mit;delay_short;mit;2" "bus_off_mit;bus_off;mit;2")
+    list(GET t 0 name)
+    list(GET t 1 scenario)
+    list(GET t 2 proto)
+    list(GET t 3 seconds)
+    sslbpinn_add_hil_test(fw_${name}
       GUEST_SCRIPT hil_fw_faults.sh
       BINS hil_sslbpinn_plant hil_sslbpinn_fw
       DATA ${_fw_data}
-      ARGS kill_restart ${proto} 3
+      ARGS ${scenario} ${proto} ${seconds}
       ICOUNT_SHIFT 1
-      CHECK hil_fw_check --scenario kill_restart --protocol ${proto} --seconds 3)
+      CHECK hil_fw_check --scenario ${scenario} --protocol ${proto} --seconds ${seconds})
   endforeach()
-  sslbpinn_add_hil_test(fw_delay_mit
-    GUEST_SCRIPT hil_fw_faults.sh
-    BINS hil_sslbpinn_plant hil_sslbpinn_fw
-    DATA ${_fw_data}
-    ARGS delay mit 2
-    ICOUNT_SHIFT 1
-    CHECK hil_fw_check --scenario delay --protocol mit --seconds 2)
-  sslbpinn_add_hil_test(fw_delay_short_mit
-    GUEST_SCRIPT hil_fw_faults.sh
-    BINS hil_sslbpinn_plant hil_sslbpinn_fw
-    DATA ${_fw_data}
-    ARGS delay_short mit 2
-    ICOUNT_SHIFT 1
-    CHECK hil_fw_check --scenario delay_short --protocol mit --seconds 2)
-  sslbpinn_add_hil_test(fw_bus_off_mit
-    GUEST_SCRIPT hil_fw_faults.sh
-    BINS hil_sslbpinn_plant hil_sslbpinn_fw
-    DATA ${_fw_data}
-    ARGS bus_off mit 2
-    ICOUNT_SHIFT 1
-    CHECK hil_fw_check --scenario bus_off --protocol mit --seconds 2)
 endif()
