@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
   std::string bus_spec, protocol = "mit", motor_ids = "1,2", limits_name = "ak80-9", q0_text = "0.4,-0.3";
   std::string summary_path;
   unsigned host_id = 0;
-  double t_max = 0.0, rate = 1000.0, duration = 0.0, snr_db = 40.0, stop_after = -1.0, error_at = -1.0,
+  double t_max = 0.0, rate = 1000.0, duration = 0.0, snr_db = 60.0, stop_after = -1.0, error_at = -1.0,
          delay_from = 0.0;
   bool lockstep = false, no_noise = false, dlc8 = false;
   std::uint64_t seed = 0;
@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
   app.add_flag("--lockstep", lockstep, "advance the plant one period per command round, then reply");
   app.add_option("--rate", rate, "control rate [Hz] (default 1000)");
   app.add_option("--duration", duration, "stop after this many seconds of wall time (default: until SIGTERM)");
-  app.add_option("--snr-db", snr_db, "measurement noise SNR [dB] on q and qd (default 40)");
+  app.add_option("--snr-db", snr_db, "measurement noise SNR [dB] on q and qd (default 60, as in the paper)");
   app.add_flag("--no-noise", no_noise, "no measurement noise");
   app.add_option("--seed", seed, "noise seed (default 0)");
   app.add_option("--q0", q0_text, "initial joint angles [rad] (default 0.4,-0.3)");
