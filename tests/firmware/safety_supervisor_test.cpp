@@ -169,11 +169,18 @@ TEST(SafetySupervisor, ActuatorFault) {
   expect_stop(in, StopReason::actuator_fault, "fault");
 }
 
+namespace {
+// Ticks 0..3 without fresh feedback on the joints in `mask`: the fourth is over stale_ticks = 3.
+void stop_on_stale_feedback(fw::SafetySupervisor& s, std::uint32_t mask) {
+  fw::SafetySupervisor::Input stale;
+  stale.stale_mask = mask;
+  for (int t = 0; t < 4; ++t) s.check(stale, t);
+}
+}  // namespace
+
 TEST(SafetySupervisor, NoResumeWithoutReenable) {
   fw::SafetySupervisor s = running();
-  fw::SafetySupervisor::Input stale;
-  stale.stale_mask = 1;
-  for (int t = 0; t < 4; ++t) s.check(stale, t);
+  stop_on_stale_feedback(s, 1);
   ASSERT_EQ(s.state(), SupervisorState::safe_stop);
   for (int t = 4; t < 100; ++t) s.check(fw::SafetySupervisor::Input{}, t);
   EXPECT_EQ(s.state(), SupervisorState::safe_stop);
@@ -205,9 +212,7 @@ TEST(SafetySupervisor, DisableFailureIsAFault) {
 
 TEST(SafetySupervisor, UnreachableDrivesAfterStaleFeedbackStayInSafeStop) {
   fw::SafetySupervisor s = running();
-  fw::SafetySupervisor::Input stale;
-  stale.stale_mask = 2;
-  for (int t = 0; t < 4; ++t) s.check(stale, t);
+  stop_on_stale_feedback(s, 2);
   ASSERT_EQ(s.state(), SupervisorState::safe_stop);
   const std::uint64_t n = s.transitions();
   s.disable_result(false, 4, "joint 1 (id 2): no reply");
