@@ -20,21 +20,24 @@ hal::Result<std::unique_ptr<CanBackend>> CanBackend::create(hal::CanBus& bus, co
 
 void CanBackend::read(std::int64_t deadline_ns, BackendFeedback& out) noexcept {
   const hal::ActuatorStatus st = driver_.read_until(deadline_ns);
-  if (st.error == hal::ActuatorError::drive_fault) fault_ = true;
+  if (st.error == hal::ActuatorError::drive_fault && fault_.ok()) fault_ = st;
   for (std::size_t j = 0; j < 2; ++j) {
     const hal::JointFeedback& f = driver_.feedback(j);
     out.q[j] = f.position;
     out.qd[j] = f.velocity;
+    out.rx_time_ns[j] = f.rx_time_ns;
   }
   out.stale_mask = driver_.stale_mask();
+  out.saturated_mask = 0;
   out.bus = bus_->state();
-  out.actuator_fault = fault_;
+  out.fault = fault_;
 }
 
 void CanBackend::write(const std::array<double, 2>& tau, double) noexcept {
   driver_.command_torque(std::span<const double>(tau.data(), tau.size()));
   const hal::ActuatorStatus st = driver_.write();
-  if (st.error == hal::ActuatorError::tx_queue_stuck || st.error == hal::ActuatorError::bus_off) fault_ = true;
+  if ((st.error == hal::ActuatorError::tx_queue_stuck || st.error == hal::ActuatorError::bus_off) && fault_.ok())
+    fault_ = st;
 }
 
 std::string CanBackend::flush_tx_queue() {

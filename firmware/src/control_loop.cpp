@@ -30,7 +30,12 @@ SafetySupervisor::Limits supervisor_limits(const FwConfig& c) {
   l.stale_ticks = c.safety.stale_ticks;
   l.overrun_budget = c.safety.overrun_budget;
   l.overrun_window_ticks = std::max<std::int64_t>(1, std::llround(c.safety.overrun_window * c.loop.rate));
+  l.stall_periods = c.safety.stall_periods;
+  l.frozen_ticks = c.safety.frozen_ticks;
+  l.frozen_torque = c.safety.frozen_torque;
+  l.jump_margin = c.safety.jump_margin;
   for (std::size_t j = 0; j < 2; ++j) {
+    l.tracking_error_max[j] = c.joints[j].tracking_error_max;
     l.torque_max[j] = c.joints[j].torque_max;
     l.velocity_max[j] = c.joints[j].velocity_max;
     l.position_min[j] = c.joints[j].position_min;
@@ -53,6 +58,7 @@ struct ControlLoop::Impl {
   EventRing events;
   std::int64_t period_ns;
   std::int64_t read_timeout_ns;
+  std::int64_t max_age_ns;        // older feedback is stale
   std::int64_t start_ns = 0;      // t = 0 of the trajectory
   std::int64_t tick = 0;
   std::int64_t prev_wake_ns = -1;
@@ -69,7 +75,8 @@ struct ControlLoop::Impl {
         trajectory(core::PaperTrajectory<2>::Options{.literal_typo = c.runtime.simulation.literal_typo}),
         supervisor(supervisor_limits(c)),
         period_ns(std::llround(1e9 / c.loop.rate)),
-        read_timeout_ns(std::llround(c.loop.read_timeout * 1e9 / c.loop.rate)) {}
+        read_timeout_ns(std::llround(c.loop.read_timeout * 1e9 / c.loop.rate)),
+        max_age_ns(feedback_max_age_ns(c)) {}
 
   void publish_transitions() noexcept {
     if (supervisor.transitions() != transitions_seen) {
@@ -119,25 +126,37 @@ bool ControlLoop::enable() {
   return st.ok();
 }
 
-void ControlLoop::tick(std::int64_t deadline_ns, std::int64_t wake_ns, std::int64_t periods, bool stop_signal) noexcept {
+void ControlLoop::tick(std::int64_t deadline_ns, std::int64_t wake_ns, std::int64_t periods, int stop_signal) noexcept {
   Impl& m = *impl_;
   if (m.tick == 0) m.start_ns = deadline_ns;
   m.stats.wakeup.record_ns(wake_ns - deadline_ns);
   if (m.prev_wake_ns >= 0) m.stats.record_period(wake_ns - m.prev_wake_ns, periods * m.period_ns);
+  // Whole periods missed before this tick: skipped deadlines plus its own late wake-up (a process
+  // stopped in its sleep wakes on time for a deadline long past).
+  const std::int64_t missed = (periods - 1) + std::max<std::int64_t>(0, (wake_ns - deadline_ns) / m.period_ns);
+  const double elapsed = static_cast<double>(m.prev_wake_ns >= 0 ? wake_ns - m.prev_wake_ns : m.period_ns) * 1e-9;
   m.prev_wake_ns = wake_ns;
 
   BackendFeedback fb;
   m.backend->read(deadline_ns + m.read_timeout_ns, fb);
+  // Feedback that is fresh by the driver's count but was received too long ago (a reply that
+  // missed its deadline and is read one tick late) is stale.
+  const std::int64_t read_end = m.clock->now_ns();
+  for (std::size_t j = 0; j < 2; ++j)
+    if (fb.rx_time_ns[j] != 0 && read_end - fb.rx_time_ns[j] > m.max_age_ns) fb.stale_mask |= 1u << j;
 
-  const double dt = static_cast<double>(periods * m.period_ns) * 1e-9;
+  // The controller never integrates a long gap in one step: the state it would integrate over is
+  // gone, and the weights would jump.
+  const double dt = static_cast<double>(std::min<std::int64_t>(periods, m.cfg.safety.max_dt_periods) * m.period_ns) * 1e-9;
   const double t = static_cast<double>(deadline_ns - m.start_ns) * 1e-9;
   const core::DesiredSample<2> d = m.trajectory.sample(t);
   std::array<double, 2> tau{0.0, 0.0};
   const bool running = m.supervisor.state() == SupervisorState::running;
   if (running && fb.stale_mask != 0) m.stats.stale_ticks.fetch_add(1, std::memory_order_relaxed);
   // Non-finite feedback never reaches the controller (its weights would be lost for good); stale
-  // feedback does, up to the supervisor's stale_ticks.
-  const bool step = running && finite(fb);
+  // feedback does, up to the supervisor's stale_ticks. After a stall nothing is computed.
+  const bool stall = missed > m.cfg.safety.stall_periods;
+  const bool step = running && finite(fb) && !stall;
   if (step) {
     core::JointState<2> js;
     js.q << fb.q[0], fb.q[1];
@@ -150,11 +169,16 @@ void ControlLoop::tick(std::int64_t deadline_ns, std::int64_t wake_ns, std::int6
   in.q = fb.q;
   in.qd = fb.qd;
   in.tau = tau;
+  in.q_d = {d.q(0), d.q(1)};
   in.stale_mask = fb.stale_mask;
+  in.saturated_mask = fb.saturated_mask;
   in.bus = fb.bus;
   in.late = m.late;
-  in.actuator_fault = fb.actuator_fault;
-  in.stop_signal = stop_signal;
+  in.missed_periods = missed;
+  in.elapsed = elapsed;
+  in.fault = fb.fault;
+  in.stop_signal = stop_signal != 0;
+  in.signal_number = stop_signal;
   // The last tick of the run is the one whose period ends at the duration (time, not a tick count:
   // skipped periods do not stretch the run).
   in.shutdown = m.cfg.loop.duration > 0.0 && t + 1.5 * static_cast<double>(m.period_ns) * 1e-9 > m.cfg.loop.duration;
@@ -224,7 +248,7 @@ void ControlLoop::finish_safe_stop() {
   m.publish_transitions();
   const StopReason r = m.supervisor.reason();
   if (r == StopReason::stale_feedback || r == StopReason::bus_off || r == StopReason::error_passive ||
-      r == StopReason::actuator_fault || !st.ok())
+      r == StopReason::actuator_fault || r == StopReason::stall || !st.ok())
     m.stop_log += m.backend->flush_tx_queue() + "\n";
 }
 
@@ -235,9 +259,16 @@ void ControlLoop::run(LoopRequests& rq) {
   for (;;) {
     m.clock->sleep_until(deadline);
     const std::int64_t wake = m.clock->now_ns();
-    tick(deadline, wake, periods, rq.stop.load(std::memory_order_relaxed));
+    const bool stop = rq.stop.load(std::memory_order_relaxed);
+    tick(deadline, wake, periods, stop ? std::max(1, rq.signal.load(std::memory_order_relaxed)) : 0);
     const SupervisorState s = m.supervisor.state();
     if (m.stop_pending) finish_safe_stop();
+    if (s == SupervisorState::running && rq.reenable.exchange(false)) {
+      // Only a request made in safe-stop counts: one remembered from now would restart the arm
+      // after whatever stops it next.
+      m.supervisor.notice(m.tick - 1, "re-enable request (SIGUSR1) while running: dropped");
+      m.publish_transitions();
+    }
     if (s == SupervisorState::safe_stop || s == SupervisorState::fault) {
       const StopReason r = m.supervisor.reason();
       // Holding in safe-stop still ends with the run's duration.
@@ -249,6 +280,10 @@ void ControlLoop::run(LoopRequests& rq) {
       if (rq.reenable.exchange(false) && m.supervisor.request_reenable(m.tick)) {
         m.publish_transitions();
         enable();
+        if (rq.reenable.exchange(false)) {
+          m.supervisor.notice(m.tick, "re-enable request (SIGUSR1) during the enable sequence: dropped");
+          m.publish_transitions();
+        }
       }
     }
     const std::int64_t end = m.clock->now_ns();

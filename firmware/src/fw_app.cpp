@@ -25,8 +25,11 @@ namespace {
 
 LoopRequests* g_requests = nullptr;
 
-extern "C" void on_stop_signal(int) {
-  if (g_requests != nullptr) g_requests->stop.store(true);
+extern "C" void on_stop_signal(int sig) {
+  if (g_requests != nullptr) {
+    g_requests->signal.store(sig);
+    g_requests->stop.store(true);
+  }
 }
 extern "C" void on_reenable_signal(int) {
   if (g_requests != nullptr) g_requests->reenable.store(true);
@@ -108,10 +111,11 @@ int run_fw(int argc, char** argv) {
     return kExitBadInput;
   }
 
+  hal::MonotonicClock clock;
   std::optional<hal::SocketCanBus> socket_bus;
   std::unique_ptr<Backend> backend;
   if (cfg.bus.is_sim()) {
-    backend = std::make_unique<SimBackend>(cfg);
+    backend = std::make_unique<SimBackend>(cfg, clock);
   } else {
     std::array<canid_t, hal::MotorDriver::kMaxReplyIds> ids{};
     const std::size_t n = hal::MotorDriver::expected_reply_ids(motor_driver_config(cfg), ids);
@@ -130,7 +134,6 @@ int run_fw(int argc, char** argv) {
     backend = std::move(cb).value();
   }
 
-  hal::MonotonicClock clock;
   auto loop = std::make_unique<ControlLoop>(cfg, *backend, clock);
   try {
     const WeightCounts counts = loop->weight_counts();

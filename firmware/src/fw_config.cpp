@@ -6,6 +6,7 @@
 
 #include <toml++/toml.h>
 
+#include "sslbpinn/firmware/safety_supervisor.hpp"
 #include "toml_reader.hpp"
 
 namespace sslbpinn::firmware {
@@ -66,6 +67,7 @@ void read_joint(const toml::table* t, std::size_t j, const std::string& source, 
   r.number("velocity_max", out.velocity_max);
   r.number("position_min", out.position_min);
   r.number("position_max", out.position_max);
+  r.number("tracking_error_max", out.tracking_error_max);
   r.reject_unknown();
 }
 
@@ -142,8 +144,14 @@ FwConfig parse_fw_config(std::string_view text, const std::string& source) {
     SafetyConfig& s = c.safety;
     TableReader r(root["safety"].as_table(), "safety", source);
     r.integer("stale_ticks", s.stale_ticks, 1, 1000);
-    r.integer("overrun_budget", s.overrun_budget, 0, 1000000);
+    r.number("feedback_max_age", s.feedback_max_age);
+    r.integer("overrun_budget", s.overrun_budget, 0, kMaxOverrunBudget);
     r.number("overrun_window", s.overrun_window);
+    r.integer("stall_periods", s.stall_periods, 1, 100000);
+    r.integer("max_dt_periods", s.max_dt_periods, 1, 100);
+    r.integer("frozen_ticks", s.frozen_ticks, 0, 1000000);
+    r.number("frozen_torque", s.frozen_torque);
+    r.number("jump_margin", s.jump_margin);
     r.choice("on_safe_stop", s.on_safe_stop, {{"exit", OnSafeStop::exit}, {"hold", OnSafeStop::hold}});
     r.number("enable_timeout", s.enable_timeout);
     r.number("disable_timeout", s.disable_timeout);
@@ -208,6 +216,8 @@ void validate(const FwConfig& c, const std::string& source) {
     require(std::isfinite(jc.position_min), source, k + "position_min", jc.position_min, "a finite number [rad]");
     require(std::isfinite(jc.position_max) && jc.position_max > jc.position_min, source, k + "position_max",
             jc.position_max, "a finite number > position_min = " + format_double(jc.position_min) + " [rad]");
+    require(std::isfinite(jc.tracking_error_max) && jc.tracking_error_max >= 0.0 && jc.tracking_error_max <= 100.0,
+            source, k + "tracking_error_max", jc.tracking_error_max, "a number in [0, 100] [rad] (0 = no check)");
     if (const std::string e = hal::validate_mit_limits(jc.limits); !e.empty())
       throw ConfigError(source, k + "ranges", jc.limits_name, e);
   }
@@ -222,7 +232,25 @@ void validate(const FwConfig& c, const std::string& source) {
 
   const SafetyConfig& s = c.safety;
   if (s.stale_ticks < 1 || s.stale_ticks > 1000) bad(source, "safety.stale_ticks", s.stale_ticks, "an integer in [1, 1000]");
-  if (s.overrun_budget < 0) bad(source, "safety.overrun_budget", s.overrun_budget, "an integer in [0, 1000000]");
+  if (s.overrun_budget < 0 || s.overrun_budget > kMaxOverrunBudget)
+    bad(source, "safety.overrun_budget", s.overrun_budget, "an integer in [0, " + std::to_string(kMaxOverrunBudget) + "]");
+  require(std::isfinite(s.feedback_max_age) && s.feedback_max_age >= 0.0 && s.feedback_max_age <= 10.0, source,
+          "safety.feedback_max_age", s.feedback_max_age,
+          "a number in [0, 10] [s] (0 = one period plus the read timeout)");
+  if (s.feedback_max_age > 0.0 && s.feedback_max_age * l.rate < 1.0)
+    bad(source, "safety.feedback_max_age", s.feedback_max_age,
+        "at least one period (" + format_double(1.0 / l.rate) + " s at loop.rate " + format_double(l.rate) +
+            " Hz), or 0 for one period plus the read timeout");
+  if (s.stall_periods < 1 || s.stall_periods > 100000)
+    bad(source, "safety.stall_periods", s.stall_periods, "an integer in [1, 100000]");
+  if (s.max_dt_periods < 1 || s.max_dt_periods > 100)
+    bad(source, "safety.max_dt_periods", s.max_dt_periods, "an integer in [1, 100]");
+  if (s.frozen_ticks < 0 || s.frozen_ticks > 1000000)
+    bad(source, "safety.frozen_ticks", s.frozen_ticks, "an integer in [0, 1000000] (0 = no check)");
+  require(std::isfinite(s.frozen_torque) && s.frozen_torque >= 0.0 && s.frozen_torque <= 1.0, source,
+          "safety.frozen_torque", s.frozen_torque, "a number in [0, 1] (fraction of each joint's torque_max)");
+  require(std::isfinite(s.jump_margin) && s.jump_margin >= 0.0 && s.jump_margin <= 10.0, source,
+          "safety.jump_margin", s.jump_margin, "a number in [0, 10] [rad]");
   require(finite_positive(s.overrun_window) && s.overrun_window <= 3600.0, source, "safety.overrun_window",
           s.overrun_window, "a number in (0, 3600] [s]");
   require(finite_positive(s.enable_timeout) && s.enable_timeout <= 10.0, source, "safety.enable_timeout",
@@ -232,6 +260,12 @@ void validate(const FwConfig& c, const std::string& source) {
   if (c.telemetry.decimation < 1) bad(source, "telemetry.decimation", c.telemetry.decimation, "an integer in [1, 1000000]");
   require(std::isfinite(c.weights.init_bound) && c.weights.init_bound >= 0.0, source, "weights.init_bound",
           c.weights.init_bound, "a finite number >= 0");
+}
+
+std::int64_t feedback_max_age_ns(const FwConfig& c) noexcept {
+  const double age = c.safety.feedback_max_age > 0.0 ? c.safety.feedback_max_age
+                                                     : (1.0 + c.loop.read_timeout) / c.loop.rate;
+  return std::llround(age * 1e9);
 }
 
 hal::MotorDriverConfig motor_driver_config(const FwConfig& c) {

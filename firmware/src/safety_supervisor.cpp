@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <cstring>
 
+#include <string.h>  // sigabbrev_np
+
 namespace sslbpinn::firmware {
 
 std::string_view to_string(SupervisorState s) noexcept {
@@ -35,6 +37,12 @@ std::string_view to_string(StopReason r) noexcept {
     case StopReason::enable_failed: return "enable failed";
     case StopReason::disable_failed: return "disable failed";
     case StopReason::actuator_fault: return "actuator fault";
+    case StopReason::drive_fault: return "drive fault";
+    case StopReason::stall: return "stall";
+    case StopReason::feedback_saturated: return "feedback saturated";
+    case StopReason::frozen_feedback: return "frozen feedback";
+    case StopReason::position_jump: return "position jump";
+    case StopReason::tracking_error: return "tracking error";
   }
   return "?";
 }
@@ -68,8 +76,11 @@ bool SafetySupervisor::begin_enable(std::int64_t tick) noexcept {
 bool SafetySupervisor::enable_result(bool ok, std::int64_t tick, const char* detail) noexcept {
   if (state_ != SupervisorState::enabling) return false;
   stale_run_ = {};
-  window_overruns_ = 0;
-  window_start_ = tick;
+  late_head_ = late_count_ = 0;
+  have_prev_ = {};
+  frozen_run_ = {};
+  since_prev_ = {};
+  prev_tau_ = {};
   if (ok) return go(SupervisorState::running, StopReason::none, -1, tick, "drives enabled: %s", detail);
   return go(SupervisorState::safe_stop, StopReason::enable_failed, -1, tick, "%s", detail);
 }
@@ -101,15 +112,31 @@ bool SafetySupervisor::request_reenable(std::int64_t tick) noexcept {
             to_string(reason_).data());
 }
 
+void SafetySupervisor::notice(std::int64_t tick, const char* text) noexcept {
+  go(state_, StopReason::none, -1, tick, "%s", text);
+}
+
+namespace {
+const char* signal_name(int sig) noexcept {
+  const char* abbrev = sig > 0 ? sigabbrev_np(sig) : nullptr;
+  return abbrev != nullptr ? abbrev : "?";
+}
+}  // namespace
+
 bool SafetySupervisor::check(const Input& in, std::int64_t tick) noexcept {
   if (state_ != SupervisorState::running) {
     if (in.stop_signal && (state_ == SupervisorState::enabling || state_ == SupervisorState::init))
-      return go(SupervisorState::safe_stop, StopReason::signal, -1, tick, "SIGINT/SIGTERM while %s",
-                to_string(state_).data());
+      return go(SupervisorState::safe_stop, StopReason::signal, -1, tick, "SIG%s (%d) while %s",
+                signal_name(in.signal_number), in.signal_number, to_string(state_).data());
     return false;
   }
   const Limits& L = limits_;
-  // Order: what makes the other numbers meaningless first (no data, bad data, bus), then limits.
+  // Order: what makes the other numbers meaningless first (a stall, no data, bad data, bus), then
+  // limits. After a stall the readings and the command are from before it: nothing else counts.
+  if (in.missed_periods > L.stall_periods)
+    return go(SupervisorState::safe_stop, StopReason::stall, -1, tick,
+              "the loop missed %lld periods (%.4g s since the previous tick; limit %lld periods)",
+              static_cast<long long>(in.missed_periods), in.elapsed, static_cast<long long>(L.stall_periods));
   for (std::size_t j = 0; j < N; ++j) {
     stale_run_[j] = (in.stale_mask >> j & 1u) ? stale_run_[j] + 1 : 0;
     if (stale_run_[j] > L.stale_ticks)
@@ -128,8 +155,18 @@ bool SafetySupervisor::check(const Input& in, std::int64_t tick) noexcept {
     return go(SupervisorState::safe_stop, StopReason::bus_off, -1, tick, "the CAN controller is bus-off");
   if (in.bus == hal::BusState::error_passive)
     return go(SupervisorState::safe_stop, StopReason::error_passive, -1, tick, "the CAN controller is error-passive");
-  if (in.actuator_fault)
-    return go(SupervisorState::safe_stop, StopReason::actuator_fault, -1, tick, "the motor driver reported a fault");
+  if (!in.fault.ok()) {
+    const std::string_view what = in.fault.what();
+    return go(SupervisorState::safe_stop,
+              in.fault.error == hal::ActuatorError::drive_fault ? StopReason::drive_fault : StopReason::actuator_fault,
+              in.fault.joint, tick, "%.*s", static_cast<int>(what.size()), what.data());
+  }
+  for (std::size_t j = 0; j < N; ++j)
+    if ((in.saturated_mask >> j & 1u) != 0)
+      return go(SupervisorState::safe_stop, StopReason::feedback_saturated, static_cast<int>(j), tick,
+                "joint %zu: q = %.4g rad, qd = %.4g rad/s: a reading at the end of the drive's range is a bound, "
+                "not a value",
+                j, in.q[j], in.qd[j]);
   for (std::size_t j = 0; j < N; ++j) {
     if (std::abs(in.tau[j]) > L.torque_max[j])
       return go(SupervisorState::safe_stop, StopReason::torque_limit, static_cast<int>(j), tick,
@@ -141,17 +178,65 @@ bool SafetySupervisor::check(const Input& in, std::int64_t tick) noexcept {
       return go(SupervisorState::safe_stop, StopReason::position_limit, static_cast<int>(j), tick,
                 "joint %zu: q = %.4g rad outside [%.4g, %.4g] rad", j, in.q[j], L.position_min[j], L.position_max[j]);
   }
-  if (tick - window_start_ >= L.overrun_window_ticks) {
-    window_start_ = tick;
-    window_overruns_ = 0;
+  if (check_plausible(in, tick)) return true;
+  // Sliding window: the late ticks among the last overrun_window_ticks ticks.
+  constexpr int kRing = kMaxOverrunBudget + 1;
+  while (late_count_ > 0 && tick - late_ticks_[static_cast<std::size_t>(late_head_)] >= L.overrun_window_ticks) {
+    late_head_ = (late_head_ + 1) % kRing;
+    --late_count_;
   }
-  if (in.late && ++window_overruns_ > L.overrun_budget)
-    return go(SupervisorState::safe_stop, StopReason::overrun_budget, -1, tick,
-              "%d late ticks within %lld ticks (budget %d)", window_overruns_,
-              static_cast<long long>(L.overrun_window_ticks), L.overrun_budget);
+  if (in.late) {
+    late_ticks_[static_cast<std::size_t>((late_head_ + late_count_) % kRing)] = tick;
+    ++late_count_;
+    if (late_count_ > L.overrun_budget)
+      return go(SupervisorState::safe_stop, StopReason::overrun_budget, -1, tick,
+                "%d late ticks within the last %lld ticks (budget %d)", late_count_,
+                static_cast<long long>(L.overrun_window_ticks), L.overrun_budget);
+  }
   if (in.stop_signal)
-    return go(SupervisorState::safe_stop, StopReason::signal, -1, tick, "SIGINT/SIGTERM received");
+    return go(SupervisorState::safe_stop, StopReason::signal, -1, tick, "SIG%s (%d) received",
+              signal_name(in.signal_number), in.signal_number);
   if (in.shutdown) return go(SupervisorState::safe_stop, StopReason::shutdown, -1, tick, "end of the run");
+  return false;
+}
+
+bool SafetySupervisor::check_plausible(const Input& in, std::int64_t tick) noexcept {
+  const Limits& L = limits_;
+  for (std::size_t j = 0; j < N; ++j) {
+    const auto jj = static_cast<int>(j);
+    if ((in.stale_mask >> j & 1u) != 0) {
+      since_prev_[j] += in.elapsed;  // a reading that did not come: the next is compared over the gap
+      continue;
+    }
+    if (have_prev_[j]) {
+      const double since = since_prev_[j] + in.elapsed;
+      const double moved = std::abs(in.q[j] - prev_q_[j]);
+      const double allowed = L.velocity_max[j] * since + L.jump_margin;
+      if (moved > allowed)
+        return go(SupervisorState::safe_stop, StopReason::position_jump, jj, tick,
+                  "joint %zu: q moved %.4g rad in %.4g s (velocity_max %.4g rad/s and jump_margin %.4g rad allow "
+                  "%.4g rad)",
+                  j, moved, since, L.velocity_max[j], L.jump_margin, allowed);
+      const bool same = in.q[j] == prev_q_[j] && in.qd[j] == prev_qd_[j];
+      const bool loaded = std::abs(prev_tau_[j]) >= L.frozen_torque * L.torque_max[j] && prev_tau_[j] != 0.0;
+      frozen_run_[j] = same && loaded ? frozen_run_[j] + 1 : 0;
+      if (L.frozen_ticks > 0 && frozen_run_[j] > L.frozen_ticks)
+        return go(SupervisorState::safe_stop, StopReason::frozen_feedback, jj, tick,
+                  "joint %zu: q = %.6g rad, qd = %.6g rad/s unchanged for %d readings under |tau| >= %.4g N m "
+                  "(limit %d)",
+                  j, in.q[j], in.qd[j], frozen_run_[j], L.frozen_torque * L.torque_max[j], L.frozen_ticks);
+    }
+    prev_q_[j] = in.q[j];
+    prev_qd_[j] = in.qd[j];
+    since_prev_[j] = 0.0;
+    have_prev_[j] = true;
+    const double err = std::abs(in.q[j] - in.q_d[j]);
+    if (L.tracking_error_max[j] > 0.0 && err > L.tracking_error_max[j])
+      return go(SupervisorState::safe_stop, StopReason::tracking_error, jj, tick,
+                "joint %zu: |q - q_d| = %.4g rad > tracking_error_max %.4g rad (q = %.4g, q_d = %.4g)", j, err,
+                L.tracking_error_max[j], in.q[j], in.q_d[j]);
+  }
+  prev_tau_ = in.tau;
   return false;
 }
 

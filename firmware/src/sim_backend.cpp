@@ -10,20 +10,23 @@
 namespace sslbpinn::firmware {
 
 struct SimBackend::Impl {
+  const hal::Clock* clock;
   sim::RigidBodySim<sim::TwoLinkArm> plant;
   std::optional<sim::MeasurementNoise<2>> noise;
   int substeps = 1;
   bool enabled = false;
   std::uint64_t steps = 0;
-  Impl(const FwConfig& c)
-      : plant(sim::TwoLinkArm(c.runtime.plant), core::Vec<2>(c.runtime.simulation.q0[0], c.runtime.simulation.q0[1]),
+  Impl(const FwConfig& c, const hal::Clock& k)
+      : clock(&k),
+        plant(sim::TwoLinkArm(c.runtime.plant), core::Vec<2>(c.runtime.simulation.q0[0], c.runtime.simulation.q0[1]),
               core::Vec<2>(c.runtime.simulation.qd0[0], c.runtime.simulation.qd0[1])),
         substeps(c.runtime.simulation.plant_substeps) {
     if (c.runtime.simulation.noise) noise.emplace(c.runtime.simulation.snr_db, c.weights.seed + 1);
   }
 };
 
-SimBackend::SimBackend(const FwConfig& config) : impl_(std::make_unique<Impl>(config)) {}
+SimBackend::SimBackend(const FwConfig& config, const hal::Clock& clock)
+    : impl_(std::make_unique<Impl>(config, clock)) {}
 SimBackend::~SimBackend() = default;
 
 hal::ActuatorStatus SimBackend::enable(std::int64_t) noexcept {
@@ -43,9 +46,12 @@ void SimBackend::read(std::int64_t, BackendFeedback& out) noexcept {
   }
   out.q = {q(0), q(1)};
   out.qd = {qd(0), qd(1)};
+  const std::int64_t now = impl_->clock->now_ns();
+  out.rx_time_ns = {now, now};
   out.stale_mask = 0;
+  out.saturated_mask = 0;
   out.bus = hal::BusState::error_active;
-  out.actuator_fault = false;
+  out.fault = hal::ActuatorStatus::success();
 }
 
 void SimBackend::write(const std::array<double, 2>& tau, double dt) noexcept {

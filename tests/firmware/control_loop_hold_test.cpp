@@ -29,9 +29,9 @@ class VirtualClock final : public hal::Clock {
 // stale joints, and enable/disable unconfirmed. Every call is logged by read index.
 class ScriptedBackend final : public fw::Backend {
  public:
-  ScriptedBackend(const fw::FwConfig& cfg, std::int64_t silent_from, std::int64_t silent_to,
-                  std::int64_t reenable_at, fw::LoopRequests& rq)
-      : sim_(cfg), silent_from_(silent_from), silent_to_(silent_to), reenable_at_(reenable_at), rq_(&rq) {}
+  ScriptedBackend(const fw::FwConfig& cfg, const hal::Clock& clock, std::int64_t silent_from,
+                  std::int64_t silent_to, std::int64_t reenable_at, fw::LoopRequests& rq)
+      : sim_(cfg, clock), silent_from_(silent_from), silent_to_(silent_to), reenable_at_(reenable_at), rq_(&rq) {}
 
   [[nodiscard]] std::string_view name() const noexcept override { return "scripted"; }
   hal::ActuatorStatus enable(std::int64_t d) noexcept override {
@@ -97,8 +97,8 @@ TEST(ControlLoopHold, StaleStopHoldsWithoutTorqueUntilTheReenableThenRunsToTheEn
   const fw::FwConfig cfg = hold_config();
   fw::LoopRequests rq;
   // The drives are silent on ticks 300..339; SIGUSR1 arrives during tick 500.
-  ScriptedBackend b(cfg, 300, 340, 500, rq);
   VirtualClock clock;
+  ScriptedBackend b(cfg, clock, 300, 340, 500, rq);
   fw::ControlLoop loop(cfg, b, clock);
   loop.set_weights(small_weights(loop.weight_counts()));
   ASSERT_TRUE(loop.enable());
@@ -134,8 +134,8 @@ TEST(ControlLoopHold, StaleStopHoldsWithoutTorqueUntilTheReenableThenRunsToTheEn
 TEST(ControlLoopHold, AHoldWithoutReenableEndsWithTheDuration) {
   const fw::FwConfig cfg = hold_config();
   fw::LoopRequests rq;
-  ScriptedBackend b(cfg, 300, 340, -1, rq);
   VirtualClock clock;
+  ScriptedBackend b(cfg, clock, 300, 340, -1, rq);
   fw::ControlLoop loop(cfg, b, clock);
   loop.set_weights(small_weights(loop.weight_counts()));
   ASSERT_TRUE(loop.enable());

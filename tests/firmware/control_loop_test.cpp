@@ -5,6 +5,8 @@
 #include "sslbpinn/firmware/control_loop.hpp"
 
 #include <gtest/gtest.h>
+
+#include <csignal>
 #include <nlohmann/json.hpp>
 
 #include <atomic>
@@ -60,8 +62,8 @@ struct RunResult {
 
 RunResult run_sim(double rate, double duration) {
   const fw::FwConfig cfg = sim_config(rate, duration);
-  fw::SimBackend backend(cfg);
   sslbpinn::hal::MonotonicClock clock;
+  fw::SimBackend backend(cfg, clock);
   auto loop = std::make_unique<fw::ControlLoop>(cfg, backend, clock);
   loop->set_weights(uniform_weights(loop->weight_counts(), 0.5));
   fw::TelemetryWriter writer(cfg, *loop, nullptr);
@@ -108,22 +110,22 @@ TEST(ControlLoop, SimHalfASecondAt10kHz) {
 
 TEST(ControlLoop, TickAllocatesNothing) {
   const fw::FwConfig cfg = sim_config(1000.0, 0.0);
-  fw::SimBackend backend(cfg);
   sslbpinn::hal::MonotonicClock clock;
+  fw::SimBackend backend(cfg, clock);
   auto loop = std::make_unique<fw::ControlLoop>(cfg, backend, clock);
   loop->set_weights(uniform_weights(loop->weight_counts(), 0.5));
   ASSERT_TRUE(loop->enable());
   const long before = g_news.load();
   std::int64_t deadline = clock.now_ns();
   for (int i = 0; i < 3000; ++i) {  // more than the ring holds: full-ring drops included
-    loop->tick(deadline, deadline + 1000, 1, false);
+    loop->tick(deadline, deadline + 1000, 1, 0);
     deadline += loop->period_ns();
   }
   EXPECT_EQ(g_news.load() - before, 0);
   EXPECT_EQ(loop->tick_count(), 3000);
   EXPECT_EQ(loop->supervisor().state(), fw::SupervisorState::running);
   // A signal on the next tick: safe-stop, zero torque, and the stop actions.
-  loop->tick(deadline, deadline, 1, true);
+  loop->tick(deadline, deadline, 1, SIGINT);
   EXPECT_EQ(g_news.load() - before, 0);
   EXPECT_EQ(loop->supervisor().reason(), fw::StopReason::signal);
   EXPECT_TRUE(loop->stop_pending());
@@ -133,14 +135,14 @@ TEST(ControlLoop, TickAllocatesNothing) {
 
 TEST(ControlLoop, WeightsSavedAtShutdownReload) {
   const fw::FwConfig cfg = sim_config(1000.0, 0.0);
-  fw::SimBackend backend(cfg);
   sslbpinn::hal::MonotonicClock clock;
+  fw::SimBackend backend(cfg, clock);
   auto loop = std::make_unique<fw::ControlLoop>(cfg, backend, clock);
   const fw::WeightSet initial = uniform_weights(loop->weight_counts(), 0.5);
   loop->set_weights(initial);
   ASSERT_TRUE(loop->enable());
   std::int64_t deadline = clock.now_ns();
-  for (int i = 0; i < 500; ++i, deadline += loop->period_ns()) loop->tick(deadline, deadline, 1, false);
+  for (int i = 0; i < 500; ++i, deadline += loop->period_ns()) loop->tick(deadline, deadline, 1, 0);
   const fw::WeightSet learned = loop->weights();
   EXPECT_NE(learned.M, initial.M);  // adaptation moved them
   const auto file = std::filesystem::temp_directory_path() / "sslbpinn_fw_weights_test.toml";

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <csignal>
 #include <limits>
 #include <string>
 
@@ -147,14 +148,54 @@ TEST(SafetySupervisor, OverrunBudgetPerWindow) {
   EXPECT_EQ(s.overruns_in_window(), 2);
   EXPECT_TRUE(s.check(late, 152));
   EXPECT_EQ(s.reason(), StopReason::overrun_budget);
-  EXPECT_EQ(s.last_transition().text(), "3 late ticks within 100 ticks (budget 2)");
+  EXPECT_EQ(s.last_transition().text(), "3 late ticks within the last 100 ticks (budget 2)");
+}
+
+TEST(SafetySupervisor, OverrunWindowSlidesSoABurstAcrossABoundaryCounts) {
+  fw::SafetySupervisor::Limits l = limits();
+  l.overrun_budget = 3;
+  fw::SafetySupervisor s(l);
+  s.begin_enable(0);
+  s.enable_result(true, 0, "ok");
+  fw::SafetySupervisor::Input late, on_time;
+  late.late = true;
+  // Four late ticks in a row at 98..101: a window tumbling at tick 100 would count 2 + 2.
+  for (std::int64_t t = 1; t < 98; ++t) ASSERT_FALSE(s.check(on_time, t));
+  EXPECT_FALSE(s.check(late, 98));
+  EXPECT_FALSE(s.check(late, 99));
+  EXPECT_FALSE(s.check(late, 100));
+  EXPECT_TRUE(s.check(late, 101));
+  EXPECT_EQ(s.reason(), StopReason::overrun_budget);
+  EXPECT_EQ(s.last_transition().text(), "4 late ticks within the last 100 ticks (budget 3)");
+}
+
+TEST(SafetySupervisor, OldLateTicksLeaveTheSlidingWindow) {
+  fw::SafetySupervisor::Limits l = limits();
+  l.overrun_budget = 3;
+  fw::SafetySupervisor s(l);
+  s.begin_enable(0);
+  s.enable_result(true, 0, "ok");
+  fw::SafetySupervisor::Input late;
+  late.late = true;
+  // One late tick every 34 ticks: at most 3 within any 100 ticks, for ever.
+  for (std::int64_t t = 1; t < 5000; t += 34) ASSERT_FALSE(s.check(late, t)) << t;
+  EXPECT_EQ(s.overruns_in_window(), 3);
+  // One every 33: the fourth within 100 ticks stops.
+  fw::SafetySupervisor r(l);
+  r.begin_enable(0);
+  r.enable_result(true, 0, "ok");
+  EXPECT_FALSE(r.check(late, 1));
+  EXPECT_FALSE(r.check(late, 34));
+  EXPECT_FALSE(r.check(late, 67));
+  EXPECT_TRUE(r.check(late, 100));
 }
 
 TEST(SafetySupervisor, SignalAndShutdown) {
   fw::SafetySupervisor::Input sig, end;
   sig.stop_signal = true;
+  sig.signal_number = SIGHUP;
   end.shutdown = true;
-  expect_stop(sig, StopReason::signal, "SIGINT/SIGTERM");
+  expect_stop(sig, StopReason::signal, "SIGHUP (1) received");
   expect_stop(end, StopReason::shutdown, "end of the run");
   fw::SafetySupervisor s(limits());
   s.begin_enable(0);
@@ -165,8 +206,112 @@ TEST(SafetySupervisor, SignalAndShutdown) {
 
 TEST(SafetySupervisor, ActuatorFault) {
   fw::SafetySupervisor::Input in;
-  in.actuator_fault = true;
-  expect_stop(in, StopReason::actuator_fault, "fault");
+  in.fault = sslbpinn::hal::ActuatorStatus::failure(sslbpinn::hal::ActuatorError::tx_queue_stuck, -1,
+                                                    "TX queue full on 3 writes in a row");
+  expect_stop(in, StopReason::actuator_fault, "TX queue full on 3 writes in a row");
+}
+
+TEST(SafetySupervisor, DriveFaultNamesTheJointAndTheCode) {
+  fw::SafetySupervisor::Input in;
+  in.fault = sslbpinn::hal::ActuatorStatus::failure(sslbpinn::hal::ActuatorError::drive_fault, 1,
+                                                    "joint 1 (motor id 2): drive error code 0x%02X", 0x05);
+  expect_stop(in, StopReason::drive_fault, "joint 1 (motor id 2): drive error code 0x05");
+  fw::SafetySupervisor s = running();
+  s.check(in, 3);
+  EXPECT_EQ(s.last_transition().joint, 1);
+}
+
+TEST(SafetySupervisor, SaturatedReading) {
+  fw::SafetySupervisor::Input in;
+  in.q = {0.2, 1.3889};
+  in.saturated_mask = 0b10;
+  expect_stop(in, StopReason::feedback_saturated, "joint 1: q = 1.389 rad");
+}
+
+TEST(SafetySupervisor, StallStopsBeforeAnythingElse) {
+  fw::SafetySupervisor::Input in;
+  in.missed_periods = 21;  // limit 20 by default
+  in.elapsed = 0.022;
+  in.tau = {1e9, 0.0};     // also over the torque limit: the stall is what is reported
+  expect_stop(in, StopReason::stall, "missed 21 periods (0.022 s since the previous tick; limit 20 periods)");
+  fw::SafetySupervisor s = running();
+  fw::SafetySupervisor::Input at_limit;
+  at_limit.missed_periods = 20;
+  EXPECT_FALSE(s.check(at_limit, 1));
+}
+
+namespace {
+// A running supervisor fed readings q(t) on time, one per tick at 1 kHz, with torque tau.
+struct Feed {
+  fw::SafetySupervisor s = running();
+  std::int64_t tick = 1;
+  bool step(double q0, double q1, double qd0 = 0.0, double tau0 = 5.0, std::uint32_t stale = 0) {
+    fw::SafetySupervisor::Input in;
+    in.q = {q0, q1};
+    in.qd = {qd0, 0.0};
+    in.q_d = {q0, q1};
+    in.tau = {tau0, 0.0};
+    in.elapsed = 1e-3;
+    in.stale_mask = stale;
+    return s.check(in, tick++);
+  }
+};
+}  // namespace
+
+TEST(SafetySupervisor, PositionJumpBeyondVelocityMaxOverTheTimeBetweenReadings) {
+  // velocity_max 5 rad/s on joint 0: 5 mrad per ms, plus jump_margin 0.01 rad.
+  Feed f;
+  EXPECT_FALSE(f.step(0.0, 0.0));
+  EXPECT_FALSE(f.step(0.0149, 0.0));  // 14.9 mrad < 15 mrad allowed
+  EXPECT_TRUE(f.step(0.0149 + 0.0151, 0.0));
+  EXPECT_EQ(f.s.reason(), StopReason::position_jump);
+  EXPECT_EQ(f.s.last_transition().joint, 0);
+  EXPECT_NE(std::string(f.s.last_transition().text()).find("joint 0: q moved 0.0151 rad in 0.001 s"), std::string::npos)
+      << f.s.last_transition().text();
+  // After two readings that did not come, the next is compared over 3 ms: 25 mrad allowed.
+  Feed g;
+  EXPECT_FALSE(g.step(0.0, 0.0));
+  EXPECT_FALSE(g.step(0.0, 0.0, 0.0, 5.0, 0b01));
+  EXPECT_FALSE(g.step(0.0, 0.0, 0.0, 5.0, 0b01));
+  EXPECT_FALSE(g.step(0.0249, 0.0));
+  EXPECT_TRUE(g.step(0.0249 + 0.0151, 0.0));
+}
+
+TEST(SafetySupervisor, FrozenFeedbackUnderTorque) {
+  // frozen_ticks 100 by default, under |tau| >= 5 % of torque_max (20 N m on joint 0: 1 N m).
+  Feed f;
+  for (int i = 0; i <= 100; ++i) ASSERT_FALSE(f.step(0.3, 0.1, 0.2, 5.0)) << i;  // 100 repeats: at the limit
+  EXPECT_TRUE(f.step(0.3, 0.1, 0.2, 5.0));
+  EXPECT_EQ(f.s.reason(), StopReason::frozen_feedback);
+  EXPECT_NE(std::string(f.s.last_transition().text()).find("unchanged for 101 readings"), std::string::npos)
+      << f.s.last_transition().text();
+  // Without torque a still arm is just still.
+  Feed idle;
+  for (int i = 0; i < 500; ++i) ASSERT_FALSE(idle.step(0.3, 0.1, 0.0, 0.5)) << i;
+  // One changed value restarts the count.
+  Feed g;
+  for (int i = 0; i < 80; ++i) ASSERT_FALSE(g.step(0.3, 0.1, 0.2));
+  ASSERT_FALSE(g.step(0.3, 0.1, 0.2001));
+  for (int i = 0; i < 80; ++i) ASSERT_FALSE(g.step(0.3, 0.1, 0.2001)) << i;
+}
+
+TEST(SafetySupervisor, TrackingErrorMax) {
+  fw::SafetySupervisor::Limits l = limits();
+  l.tracking_error_max = {0.0, 0.2};  // joint 0 unchecked
+  fw::SafetySupervisor s(l);
+  s.begin_enable(0);
+  s.enable_result(true, 0, "ok");
+  fw::SafetySupervisor::Input in;
+  in.q = {0.9, 0.5};
+  in.q_d = {-0.9, 0.31};
+  EXPECT_FALSE(s.check(in, 1));
+  in.q_d = {-0.9, 0.29};
+  EXPECT_TRUE(s.check(in, 2));
+  EXPECT_EQ(s.reason(), StopReason::tracking_error);
+  EXPECT_EQ(s.last_transition().joint, 1);
+  EXPECT_NE(std::string(s.last_transition().text()).find("joint 1: |q - q_d| = 0.21 rad > tracking_error_max 0.2 rad"),
+            std::string::npos)
+      << s.last_transition().text();
 }
 
 namespace {

@@ -16,9 +16,15 @@ namespace sslbpinn::firmware {
 // One tick's feedback in joint space.
 struct BackendFeedback {
   std::array<double, 2> q{}, qd{};
-  std::uint32_t stale_mask = 0;  // bit j: joint j got no fresh feedback in this read
+  // CLOCK_MONOTONIC time each joint's values were received (0 = never): the loop turns it into an
+  // age and treats feedback older than safety.feedback_max_age as stale.
+  std::array<std::int64_t, 2> rx_time_ns{};
+  std::uint32_t stale_mask = 0;      // bit j: joint j got no fresh feedback in this read
+  std::uint32_t saturated_mask = 0;  // bit j: joint j's position or velocity reading is at the end of its range
   hal::BusState bus = hal::BusState::error_active;
-  bool actuator_fault = false;   // a drive fault or a stuck TX queue
+  // Not ok: a fault the drives or the driver reported (drive error code or state, stuck TX
+  // queue); the message names the joint, the drive and the code.
+  hal::ActuatorStatus fault{};
 };
 
 // Per-tick calls (read, write) are noexcept, allocation-free and block only up to a deadline.

@@ -35,7 +35,7 @@ class CanBackend final : public Backend {
   hal::CanBus* bus_;
   hal::MotorDriver driver_;
   std::string ifname_;
-  bool fault_ = false;  // latched tx_queue_stuck / drive_fault
+  hal::ActuatorStatus fault_{};  // latched tx_queue_stuck / bus_off on write / drive_fault
 };
 
 }  // namespace sslbpinn::firmware

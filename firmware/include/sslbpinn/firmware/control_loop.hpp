@@ -39,8 +39,9 @@ using EventRing = TelemetryRing<Transition, 64>;
 
 // Requests from signal handlers and other threads (lock-free flags).
 struct LoopRequests {
-  std::atomic<bool> stop{false};      // SIGINT/SIGTERM
-  std::atomic<bool> reenable{false};  // SIGUSR1 in on_safe_stop = "hold"
+  std::atomic<bool> stop{false};      // a terminating signal (SIGINT, SIGTERM, SIGHUP, ...)
+  std::atomic<int> signal{0};         // which one, for the log
+  std::atomic<bool> reenable{false};  // SIGUSR1 in on_safe_stop = "hold"; counts only in safe-stop
 };
 
 class ControlLoop {
@@ -61,8 +62,11 @@ class ControlLoop {
   void run(LoopRequests& requests);
 
   // One tick for a loop woken at wake_ns for the deadline deadline_ns; `periods` is how many
-  // periods passed since the previous tick (1 unless it overran). Public for tests.
-  void tick(std::int64_t deadline_ns, std::int64_t wake_ns, std::int64_t periods, bool stop_signal) noexcept;
+  // periods passed since the previous tick's deadline (1 unless it overran). The controller
+  // integrates at most safety.max_dt_periods periods; a tick that missed more than
+  // safety.stall_periods periods (counting its own late wake-up) is a stall: it steps nothing and
+  // stops. `stop_signal` is the terminating signal's number (0: none). Public for tests.
+  void tick(std::int64_t deadline_ns, std::int64_t wake_ns, std::int64_t periods, int stop_signal) noexcept;
   // The stop actions after a tick moved to safe-stop: disable the drives, flush on bus reasons.
   void finish_safe_stop();
 

@@ -7,8 +7,10 @@
 //   [loop]        rate priority cpu read_timeout duration lock_memory dma_latency
 //   [bus]         interface host_id max_consecutive_tx_drops
 //   [[joints]]    exactly two: name protocol motor_id limits | [joints.ranges] sign gear_ratio
-//                 zero_offset torque_max velocity_max position_min position_max
-//   [safety]      stale_ticks overrun_budget overrun_window on_safe_stop enable_timeout disable_timeout
+//                 zero_offset torque_max velocity_max position_min position_max tracking_error_max
+//   [safety]      stale_ticks feedback_max_age overrun_budget overrun_window stall_periods
+//                 max_dt_periods frozen_ticks frozen_torque jump_margin on_safe_stop
+//                 enable_timeout disable_timeout
 //   [telemetry]   csv decimation status
 //   [weights]     initial save init_bound seed
 // Any unknown key, wrong type or out-of-range value throws ConfigError (file, key, value, allowed).
@@ -59,14 +61,22 @@ struct JointConfig {
   double velocity_max = 20.0;   // |qd| [rad/s]
   double position_min = -3.2;   // [rad]
   double position_max = 3.2;    // [rad]
+  double tracking_error_max = 0.0;  // |q - q_d| [rad] beyond it: safe stop; 0 = no check
 };
 
 enum class OnSafeStop : std::uint8_t { exit, hold };
 
 struct SafetyConfig {
   int stale_ticks = 3;          // feedback missing for more than this many ticks in a row: stop
-  int overrun_budget = 50;      // late ticks allowed per window; more: stop
-  double overrun_window = 1.0;  // [s]
+  // Feedback received longer ago than this [s] is stale; 0 = one period plus the read timeout.
+  double feedback_max_age = 0.0;
+  int overrun_budget = 50;      // late ticks allowed within any window of overrun_window; more: stop
+  double overrun_window = 1.0;  // [s], sliding
+  int stall_periods = 20;       // a tick after more missed periods than this: stop (stall)
+  int max_dt_periods = 2;       // the controller never integrates more than this many periods
+  int frozen_ticks = 100;       // identical readings under torque for more ticks: stop; 0 = off
+  double frozen_torque = 0.05;  // ... under |tau| >= this fraction of the joint's torque_max
+  double jump_margin = 0.01;    // [rad] allowed beyond velocity_max * time between two readings
   OnSafeStop on_safe_stop = OnSafeStop::exit;  // hold: wait for SIGUSR1 (re-enable) or a signal
   double enable_timeout = 0.5;  // [s]
   double disable_timeout = 0.1; // [s]
@@ -102,6 +112,9 @@ struct FwConfig {
 
 // Re-checks a configuration after command-line overrides (e.g. --bus, --duration, --rate).
 void validate(const FwConfig& c, const std::string& source);
+
+// safety.feedback_max_age in nanoseconds, its default resolved (one period plus the read timeout).
+[[nodiscard]] std::int64_t feedback_max_age_ns(const FwConfig& c) noexcept;
 
 // The motor driver's view of the joints (CAN backends).
 [[nodiscard]] hal::MotorDriverConfig motor_driver_config(const FwConfig& c);

@@ -11,6 +11,7 @@
 #include <string_view>
 
 #include "sslbpinn/hal/can_bus.hpp"
+#include "sslbpinn/hal/joint_actuators.hpp"
 
 namespace sslbpinn::firmware {
 
@@ -30,31 +31,50 @@ enum class StopReason : std::uint8_t {
   shutdown,        // end of --duration
   enable_failed,   // the drives did not confirm torque control
   disable_failed,  // the drives did not confirm the stop (-> fault)
-  actuator_fault,  // the driver reported a drive fault or a stuck TX queue
+  actuator_fault,  // the driver reported a stuck TX queue
+  drive_fault,     // a drive reported an error code or left closed-loop control
+  stall,           // the loop woke more than stall_periods periods late
+  feedback_saturated,  // a position or velocity reading at the end of its field's range
+  frozen_feedback,     // readings identical for more than frozen_ticks ticks under torque
+  position_jump,       // q moved more between two readings than velocity_max allows
+  tracking_error,      // |q - q_d| beyond a joint's tracking_error_max
 };
 
 [[nodiscard]] std::string_view to_string(SupervisorState s) noexcept;
 // The text used in logs and in the stats JSON ("stale feedback", "torque limit", ...).
 [[nodiscard]] std::string_view to_string(StopReason r) noexcept;
 
+// Most late ticks one overrun window can count (sizes the sliding window's ring).
+inline constexpr int kMaxOverrunBudget = 10000;
+
 template <std::size_t N>
 struct SafetyLimitsT {
   int stale_ticks = 3;
-  int overrun_budget = 50;
+  int overrun_budget = 50;  // 0..kMaxOverrunBudget
   std::int64_t overrun_window_ticks = 1000;
+  std::int64_t stall_periods = 20;  // more whole periods missed before a tick: stall
+  int frozen_ticks = 100;           // 0 = no frozen-feedback check
+  double frozen_torque = 0.05;      // ... counted only while |tau| >= this fraction of torque_max
+  double jump_margin = 0.01;        // [rad] allowed beyond velocity_max * elapsed between readings
   std::array<double, N> torque_max{}, velocity_max{}, position_min{}, position_max{};
+  std::array<double, N> tracking_error_max{};  // [rad]; 0 = no check
 };
 
 // One tick's inputs.
 template <std::size_t N>
 struct SafetyInputT {
   std::array<double, N> q{}, qd{}, tau{};
-  std::uint32_t stale_mask = 0;  // bit j: joint j had no fresh feedback this tick
+  std::array<double, N> q_d{};        // the set-point (tracking error)
+  std::uint32_t stale_mask = 0;       // bit j: joint j had no fresh feedback this tick
+  std::uint32_t saturated_mask = 0;   // bit j: joint j's reading is at the end of its range
   hal::BusState bus = hal::BusState::error_active;
-  bool late = false;             // this tick started after its deadline had passed by a period
-  bool actuator_fault = false;   // the driver reported a drive fault or a stuck queue
-  bool stop_signal = false;      // SIGINT/SIGTERM seen
-  bool shutdown = false;         // the run's duration is over
+  bool late = false;                  // this tick started after its deadline had passed by a period
+  std::int64_t missed_periods = 0;    // whole periods missed before this tick (0 on time)
+  double elapsed = 0.0;               // [s] since the previous tick, unclamped
+  hal::ActuatorStatus fault{};        // not ok: a drive fault or a stuck queue, from the driver
+  bool stop_signal = false;           // a terminating signal seen
+  int signal_number = 0;              // which one (0: unknown)
+  bool shutdown = false;              // the run's duration is over
 };
 
 // A state change with its reason; `detail` holds the numbers (fixed-size text, no allocation).
@@ -98,11 +118,15 @@ class SafetySupervisor {
   void disable_result(bool ok, std::int64_t tick, const char* detail) noexcept;
   // safe-stop -> enabling: the explicit re-enable. Refused in fault and after signal/shutdown.
   bool request_reenable(std::int64_t tick) noexcept;
+  // A logged event without a state change (e.g. a re-enable request dropped while running).
+  void notice(std::int64_t tick, const char* text) noexcept;
 
   [[nodiscard]] int stale_run(std::size_t joint) const noexcept { return stale_run_[joint]; }
-  [[nodiscard]] int overruns_in_window() const noexcept { return window_overruns_; }
+  // Late ticks within the sliding window ending at the last checked tick.
+  [[nodiscard]] int overruns_in_window() const noexcept { return late_count_; }
 
  private:
+  bool check_plausible(const Input& in, std::int64_t tick) noexcept;
   bool go(SupervisorState to, StopReason why, int joint, std::int64_t tick, const char* fmt, ...) noexcept
       __attribute__((format(printf, 6, 7)));
 
@@ -112,8 +136,14 @@ class SafetySupervisor {
   Transition last_{};
   std::uint64_t transitions_ = 0;
   std::array<int, N> stale_run_{};
-  int window_overruns_ = 0;
-  std::int64_t window_start_ = 0;
+  // The ticks of the most recent late ticks, oldest first from late_head_ (a sliding window).
+  std::array<std::int64_t, kMaxOverrunBudget + 1> late_ticks_{};
+  int late_head_ = 0, late_count_ = 0;
+  // Plausibility: the previous fresh reading per joint and how long it has not changed.
+  std::array<double, N> prev_q_{}, prev_qd_{}, since_prev_{};
+  std::array<bool, N> have_prev_{};
+  std::array<int, N> frozen_run_{};
+  std::array<double, N> prev_tau_{};
 };
 
 }  // namespace sslbpinn::firmware

@@ -5,12 +5,14 @@
 
 #include "sslbpinn/firmware/backend.hpp"
 #include "sslbpinn/firmware/fw_config.hpp"
+#include "sslbpinn/hal/clock.hpp"
 
 namespace sslbpinn::firmware {
 
 class SimBackend final : public Backend {
  public:
-  explicit SimBackend(const FwConfig& config);
+  // `clock` stamps the feedback's receive time (the loop's clock); it must outlive the backend.
+  SimBackend(const FwConfig& config, const hal::Clock& clock);
   ~SimBackend() override;
   SimBackend(const SimBackend&) = delete;
   SimBackend& operator=(const SimBackend&) = delete;
