@@ -28,3 +28,5 @@ set_tests_properties(ControlLoop.SimTwoSecondsAt1kHz ControlLoop.SimHalfASecondA
                      PROPERTIES LABELS "unit;realtime")
 ]])
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/realtime_labels.cmake)
+sslbpinn_add_test(fault_matrix_test SOURCES fault_matrix_test.cpp LIBS sslbpinn_fw sslbpinn_can_plant)
+target_compile_definitions(fault_matrix_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")

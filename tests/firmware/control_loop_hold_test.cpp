@@ -146,3 +146,26 @@ TEST(ControlLoopHold, AHoldWithoutReenableEndsWithTheDuration) {
   EXPECT_EQ(b.enables.size(), 1U);
   EXPECT_EQ(b.writes.back().tick, 303);
 }
+
+TEST(ControlLoopHold, AReenableRequestWhileRunningIsDroppedNotRemembered) {
+  const fw::FwConfig cfg = hold_config();
+  fw::LoopRequests rq;
+  // SIGUSR1 during tick 100, while running; the drives go silent on ticks 300..339.
+  VirtualClock clock;
+  ScriptedBackend b(cfg, clock, 300, 340, 100, rq);
+  fw::ControlLoop loop(cfg, b, clock);
+  loop.set_weights(small_weights(loop.weight_counts()));
+  ASSERT_TRUE(loop.enable());
+  loop.run(rq);
+  // The stale stop at 303 holds to the end: the request made while running did not re-enable.
+  EXPECT_EQ(b.enables.size(), 1U);
+  EXPECT_EQ(loop.supervisor().reason(), fw::StopReason::stale_feedback);
+  EXPECT_EQ(b.writes.back().tick, 303);
+  // ... and it was logged when it was dropped.
+  fw::Transition t;
+  bool logged = false;
+  while (loop.events().pop(t))
+    if (t.tick == 100 && t.from == fw::SupervisorState::running && t.to == fw::SupervisorState::running)
+      logged = t.text() == "re-enable request (SIGUSR1) while running: dropped";
+  EXPECT_TRUE(logged);
+}

@@ -41,6 +41,7 @@ fw::FwConfig sim_config(double rate, double duration) {
   c.loop.duration = duration;
   c.telemetry.status = false;
   c.safety.overrun_budget = 1000000;  // a shared CI machine without SCHED_FIFO is late now and then
+  c.safety.stall_periods = 100000;    // ... sometimes by milliseconds; stalls are tested on a virtual clock
   return c;
 }
 
