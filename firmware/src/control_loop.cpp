@@ -148,6 +148,8 @@ void ControlLoop::tick(std::int64_t deadline_ns, std::int64_t wake_ns, std::int6
   // The controller never integrates a long gap in one step: the state it would integrate over is
   // gone, and the weights would jump.
   const double dt = static_cast<double>(std::min<std::int64_t>(periods, m.cfg.safety.max_dt_periods) * m.period_ns) * 1e-9;
+  // The in-process plant follows the clock, whatever the controller integrates.
+  const double plant_dt = static_cast<double>(periods * m.period_ns) * 1e-9;
   const double t = static_cast<double>(deadline_ns - m.start_ns) * 1e-9;
   const core::DesiredSample<2> d = m.trajectory.sample(t);
   std::array<double, 2> tau{0.0, 0.0};
@@ -186,11 +188,11 @@ void ControlLoop::tick(std::int64_t deadline_ns, std::int64_t wake_ns, std::int6
   m.publish_transitions();
 
   if (m.supervisor.torque_allowed()) {
-    m.backend->write(tau, dt);
+    m.backend->write(tau, plant_dt);
   } else if (m.stop_pending) {
     // The first thing a stop sends: zero torque (the disable follows in finish_safe_stop).
     tau = {0.0, 0.0};
-    m.backend->write(tau, dt);
+    m.backend->write(tau, plant_dt);
   }
 
   TickRecord rec;

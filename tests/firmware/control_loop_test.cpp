@@ -109,9 +109,19 @@ TEST(ControlLoop, SimHalfASecondAt10kHz) {
   EXPECT_LT(r.stats["compute_us"]["p50"].get<double>(), 100.0);  // the period
 }
 
+namespace {
+// The ticks below are driven by hand: the plant must see the same time as their deadlines.
+class HandClock final : public sslbpinn::hal::Clock {
+ public:
+  [[nodiscard]] std::int64_t now_ns() const noexcept override { return now; }
+  void sleep_until(std::int64_t d) noexcept override { now = std::max(now, d); }
+  std::int64_t now = 1'000'000'000;
+};
+}  // namespace
+
 TEST(ControlLoop, TickAllocatesNothing) {
   const fw::FwConfig cfg = sim_config(1000.0, 0.0);
-  sslbpinn::hal::MonotonicClock clock;
+  HandClock clock;
   fw::SimBackend backend(cfg, clock);
   auto loop = std::make_unique<fw::ControlLoop>(cfg, backend, clock);
   loop->set_weights(uniform_weights(loop->weight_counts(), 0.5));
@@ -119,6 +129,7 @@ TEST(ControlLoop, TickAllocatesNothing) {
   const long before = g_news.load();
   std::int64_t deadline = clock.now_ns();
   for (int i = 0; i < 3000; ++i) {  // more than the ring holds: full-ring drops included
+    clock.now = deadline + 1000;
     loop->tick(deadline, deadline + 1000, 1, 0);
     deadline += loop->period_ns();
   }
@@ -126,6 +137,7 @@ TEST(ControlLoop, TickAllocatesNothing) {
   EXPECT_EQ(loop->tick_count(), 3000);
   EXPECT_EQ(loop->supervisor().state(), fw::SupervisorState::running);
   // A signal on the next tick: safe-stop, zero torque, and the stop actions.
+  clock.now = deadline;
   loop->tick(deadline, deadline, 1, SIGINT);
   EXPECT_EQ(g_news.load() - before, 0);
   EXPECT_EQ(loop->supervisor().reason(), fw::StopReason::signal);
@@ -136,14 +148,17 @@ TEST(ControlLoop, TickAllocatesNothing) {
 
 TEST(ControlLoop, WeightsSavedAtShutdownReload) {
   const fw::FwConfig cfg = sim_config(1000.0, 0.0);
-  sslbpinn::hal::MonotonicClock clock;
+  HandClock clock;
   fw::SimBackend backend(cfg, clock);
   auto loop = std::make_unique<fw::ControlLoop>(cfg, backend, clock);
   const fw::WeightSet initial = uniform_weights(loop->weight_counts(), 0.5);
   loop->set_weights(initial);
   ASSERT_TRUE(loop->enable());
   std::int64_t deadline = clock.now_ns();
-  for (int i = 0; i < 500; ++i, deadline += loop->period_ns()) loop->tick(deadline, deadline, 1, 0);
+  for (int i = 0; i < 500; ++i, deadline += loop->period_ns()) {
+    clock.now = deadline;
+    loop->tick(deadline, deadline, 1, 0);
+  }
   const fw::WeightSet learned = loop->weights();
   EXPECT_NE(learned.M, initial.M);  // adaptation moved them
   const auto file = std::filesystem::temp_directory_path() / "sslbpinn_fw_weights_test.toml";

@@ -37,7 +37,8 @@ class Backend {
   virtual hal::ActuatorStatus disable(std::int64_t deadline_ns) noexcept = 0;
   // Collects the replies (waiting at most until deadline_ns) into `out`.
   virtual void read(std::int64_t deadline_ns, BackendFeedback& out) noexcept = 0;
-  // Sends this tick's torques; dt [s] is the time until the next tick (the sim plant integrates it).
+  // Sends this tick's torques; dt [s] is the time since the previous tick's deadline (the
+  // in-process plant follows its clock instead and holds the torque until the next write).
   virtual void write(const std::array<double, 2>& tau, double dt) noexcept = 0;
   // After a stop for a bus reason: drop whatever still waits in the interface's TX queue, so no
   // stale command reaches the motors later (CAN.md section 3). Returns what was done.

@@ -1,4 +1,5 @@
-// SimBackend: the in-process plant (RigidBodySim of the two-link arm), stepped with tau after each write.
+// SimBackend: the in-process plant (RigidBodySim of the two-link arm), moving on the loop's clock
+// under the last commanded torque (zero-order hold).
 #pragma once
 
 #include <memory>
