@@ -109,8 +109,11 @@ struct Rig {
     loop->set_weights(w);
   }
 
+  std::function<void(std::int64_t tick)> on_tick;  // runs before each tick's read
+
   void run() {
     start();
+    backend->on_tick = on_tick;
     ASSERT_TRUE(loop->enable()) << loop->supervisor().last_transition().text();
     fw::LoopRequests rq;
     loop->run(rq);
@@ -337,16 +340,10 @@ TEST(FaultMatrix, AFloodOfForeignIdsIsCountedAndTolerated) {
 
 TEST(FaultMatrix, PlantKilledStopsAsStaleAndTheUnconfirmedDisableIsLogged) {
   Rig r(hal::MotorProtocol::mit);
-  r.start();
-  r.backend->on_tick = [&r](std::int64_t tick) {
+  r.on_tick = [&r](std::int64_t tick) {
     if (tick == kFaultTick + 1) r.bus.attach(nullptr);  // after the replies to tick 500's command
   };
-  ASSERT_TRUE(r.loop->enable());
-  fw::LoopRequests rq;
-  r.loop->run(rq);
-  r.loop->finish_safe_stop();
-  fw::TickRecord rec;
-  while (r.loop->ticks().pop(rec)) r.records.push_back(rec);
+  r.run();
   EXPECT_EQ(r.last_fresh_before(r.stop_tick()), kFaultTick + 1);
   expect_stop(r, fw::StopReason::stale_feedback, kFaultTick + 1, 4, "no fresh feedback for 4 ticks");
   EXPECT_EQ(r.loop->supervisor().state(), fw::SupervisorState::safe_stop);
@@ -355,16 +352,10 @@ TEST(FaultMatrix, PlantKilledStopsAsStaleAndTheUnconfirmedDisableIsLogged) {
 
 TEST(FaultMatrix, BusOffStopsOnTheTickThatReadsIt) {
   Rig r(hal::MotorProtocol::mit);
-  r.start();
-  r.backend->on_tick = [&r](std::int64_t tick) {
+  r.on_tick = [&r](std::int64_t tick) {
     if (tick == kFaultTick) r.link.host().inject_error_frame(hal::make_bus_off_error_frame());
   };
-  ASSERT_TRUE(r.loop->enable());
-  fw::LoopRequests rq;
-  r.loop->run(rq);
-  r.loop->finish_safe_stop();
-  fw::TickRecord rec;
-  while (r.loop->ticks().pop(rec)) r.records.push_back(rec);
+  r.run();
   expect_stop(r, fw::StopReason::bus_off, kFaultTick, 0, "bus-off");
   EXPECT_EQ(r.backend->counter("bus_off"), 1U);
 }

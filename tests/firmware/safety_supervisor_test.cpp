@@ -26,8 +26,8 @@ fw::SafetySupervisor::Limits limits() {
   return l;
 }
 
-fw::SafetySupervisor running() {
-  fw::SafetySupervisor s(limits());
+fw::SafetySupervisor running(const fw::SafetySupervisor::Limits& l = limits()) {
+  fw::SafetySupervisor s(l);
   EXPECT_TRUE(s.begin_enable(0));
   EXPECT_EQ(s.state(), SupervisorState::enabling);
   EXPECT_TRUE(s.enable_result(true, 0, "ok"));
@@ -154,9 +154,7 @@ TEST(SafetySupervisor, OverrunBudgetPerWindow) {
 TEST(SafetySupervisor, OverrunWindowSlidesSoABurstAcrossABoundaryCounts) {
   fw::SafetySupervisor::Limits l = limits();
   l.overrun_budget = 3;
-  fw::SafetySupervisor s(l);
-  s.begin_enable(0);
-  s.enable_result(true, 0, "ok");
+  fw::SafetySupervisor s = running(l);
   fw::SafetySupervisor::Input late, on_time;
   late.late = true;
   // Four late ticks in a row at 98..101: a window tumbling at tick 100 would count 2 + 2.
@@ -172,18 +170,14 @@ TEST(SafetySupervisor, OverrunWindowSlidesSoABurstAcrossABoundaryCounts) {
 TEST(SafetySupervisor, OldLateTicksLeaveTheSlidingWindow) {
   fw::SafetySupervisor::Limits l = limits();
   l.overrun_budget = 3;
-  fw::SafetySupervisor s(l);
-  s.begin_enable(0);
-  s.enable_result(true, 0, "ok");
+  fw::SafetySupervisor s = running(l);
   fw::SafetySupervisor::Input late;
   late.late = true;
   // One late tick every 34 ticks: at most 3 within any 100 ticks, for ever.
   for (std::int64_t t = 1; t < 5000; t += 34) ASSERT_FALSE(s.check(late, t)) << t;
   EXPECT_EQ(s.overruns_in_window(), 3);
   // One every 33: the fourth within 100 ticks stops.
-  fw::SafetySupervisor r(l);
-  r.begin_enable(0);
-  r.enable_result(true, 0, "ok");
+  fw::SafetySupervisor r = running(l);
   EXPECT_FALSE(r.check(late, 1));
   EXPECT_FALSE(r.check(late, 34));
   EXPECT_FALSE(r.check(late, 67));
@@ -298,9 +292,7 @@ TEST(SafetySupervisor, FrozenFeedbackUnderTorque) {
 TEST(SafetySupervisor, TrackingErrorMax) {
   fw::SafetySupervisor::Limits l = limits();
   l.tracking_error_max = {0.0, 0.2};  // joint 0 unchecked
-  fw::SafetySupervisor s(l);
-  s.begin_enable(0);
-  s.enable_result(true, 0, "ok");
+  fw::SafetySupervisor s = running(l);
   fw::SafetySupervisor::Input in;
   in.q = {0.9, 0.5};
   in.q_d = {-0.9, 0.31};
