@@ -3,6 +3,8 @@
 
 #include <linux/can/error.h>
 
+#include <algorithm>
+
 namespace sslbpinn::hal {
 
 std::string_view to_string(SendStatus s) noexcept {
@@ -50,6 +52,11 @@ void apply_error_frame(const CanFrame& frame, BusState& state, CanCounters& coun
   const canid_t cls = frame.raw.can_id & CAN_ERR_MASK;
   ++counters.error_frames;
   if ((cls & CAN_ERR_TX_TIMEOUT) != 0) ++counters.tx_timeouts;
+  if ((cls & CAN_ERR_LOSTARB) != 0) ++counters.lost_arbitration;
+  if ((cls & CAN_ERR_PROT) != 0) ++counters.protocol_errors;
+  if ((cls & CAN_ERR_BUSERROR) != 0) ++counters.bus_errors;
+  if ((cls & CAN_ERR_TRX) != 0) ++counters.transceiver_errors;
+  if ((cls & CAN_ERR_ACK) != 0) ++counters.ack_errors;
   if ((cls & CAN_ERR_CRTL) != 0 && frame.raw.len > 1) {
     const std::uint8_t c = frame.raw.data[1];
     if ((c & (CAN_ERR_CRTL_RX_OVERFLOW | CAN_ERR_CRTL_TX_OVERFLOW)) != 0) ++counters.controller_overflow;
@@ -87,6 +94,11 @@ CanFrame error_frame(canid_t cls) noexcept {
 CanFrame make_bus_off_error_frame() noexcept { return error_frame(CAN_ERR_BUSOFF); }
 CanFrame make_restarted_error_frame() noexcept { return error_frame(CAN_ERR_RESTARTED); }
 CanFrame make_tx_timeout_error_frame() noexcept { return error_frame(CAN_ERR_TX_TIMEOUT); }
+CanFrame make_error_frame(canid_t classes, std::span<const std::uint8_t> data) noexcept {
+  CanFrame f = error_frame(classes & CAN_ERR_MASK);
+  std::copy_n(data.begin(), std::min<std::size_t>(data.size(), CAN_ERR_DLC), f.raw.data);
+  return f;
+}
 CanFrame make_controller_error_frame(std::uint8_t crtl_flags) noexcept {
   CanFrame f = error_frame(CAN_ERR_CRTL);
   f.raw.data[1] = crtl_flags;

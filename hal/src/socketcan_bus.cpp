@@ -138,8 +138,7 @@ Result<SocketCanBus> SocketCanBus::open(std::string_view ifname, std::span<const
       return fail(SocketCanStep::setsockopt, ifname, errno);
     }
   }
-  const can_err_mask_t err_mask =
-      CAN_ERR_TX_TIMEOUT | CAN_ERR_CRTL | CAN_ERR_BUSOFF | CAN_ERR_RESTARTED | CAN_ERR_ACK;
+  const can_err_mask_t err_mask = kSocketCanErrorMask;
   if (::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0) {
     return fail(SocketCanStep::setsockopt, ifname, errno);
   }

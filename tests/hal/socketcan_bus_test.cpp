@@ -5,6 +5,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <array>
 #include <cerrno>
 #include <cstring>
 #include <string>
@@ -65,6 +66,46 @@ TEST(SocketCanBus, InterfaceNameLengthIsCheckedFirst) {
   const Result<SocketCanBus> empty = SocketCanBus::open("", {});
   ASSERT_FALSE(empty.ok());
   EXPECT_EQ(empty.error().errno_value, EINVAL);
+}
+
+// Every class the socket subscribes to is counted by its own counter, and every fault class the
+// kernel reports is subscribed: one error frame per class, as the CAN drivers build them.
+TEST(SocketCanErrorMask, EveryFaultClassIsSubscribedAndCountedInItsOwnCounter) {
+  struct Row {
+    canid_t cls;
+    std::array<std::uint8_t, CAN_ERR_DLC> data;
+    std::uint64_t CanCounters::*counter;
+  };
+  const Row rows[] = {
+      {CAN_ERR_TX_TIMEOUT, {}, &CanCounters::tx_timeouts},
+      {CAN_ERR_LOSTARB, {7}, &CanCounters::lost_arbitration},  // lost in bit 7
+      {CAN_ERR_CRTL, {0, CAN_ERR_CRTL_TX_OVERFLOW}, &CanCounters::controller_overflow},
+      {CAN_ERR_PROT, {0, 0, CAN_ERR_PROT_STUFF, CAN_ERR_PROT_LOC_DATA}, &CanCounters::protocol_errors},
+      {CAN_ERR_TRX, {0, 0, 0, 0, CAN_ERR_TRX_CANH_NO_WIRE}, &CanCounters::transceiver_errors},
+      {CAN_ERR_ACK, {}, &CanCounters::ack_errors},
+      {CAN_ERR_BUSOFF, {}, &CanCounters::bus_off},
+      {CAN_ERR_BUSERROR, {}, &CanCounters::bus_errors},
+      {CAN_ERR_RESTARTED, {}, &CanCounters::restarted},
+  };
+  const auto class_counts = [](const CanCounters& c) {
+    return c.tx_timeouts + c.lost_arbitration + c.controller_overflow + c.protocol_errors + c.transceiver_errors +
+           c.ack_errors + c.bus_off + c.bus_errors + c.restarted + c.error_warning + c.error_passive;
+  };
+  can_err_mask_t covered = 0;
+  for (const Row& row : rows) {
+    EXPECT_NE(kSocketCanErrorMask & row.cls, 0U) << "class 0x" << std::hex << row.cls << " not subscribed";
+    BusState state = BusState::error_active;
+    CanCounters c;
+    apply_error_frame(make_error_frame(row.cls, row.data), state, c);
+    EXPECT_EQ(c.*row.counter, 1U) << "class 0x" << std::hex << row.cls;
+    EXPECT_EQ(class_counts(c), 1U) << "class 0x" << std::hex << row.cls << " counted elsewhere too";
+    EXPECT_EQ(c.error_frames, 1U);
+    EXPECT_EQ(c.received, 0U);  // an error frame is never data
+    covered |= row.cls;
+  }
+  // Nothing subscribed that no counter reads; the counter flag alone is not a class.
+  EXPECT_EQ(covered, kSocketCanErrorMask);
+  EXPECT_EQ(kSocketCanErrorMask & CAN_ERR_CNT, 0U);
 }
 
 TEST(SocketCanErrorMessage, MissingInterfaceSuggestsVcanOrBitrate) {

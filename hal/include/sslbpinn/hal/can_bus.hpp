@@ -39,6 +39,11 @@ struct CanCounters {
   std::uint64_t restarted{0};
   std::uint64_t tx_timeouts{0};          // CAN_ERR_TX_TIMEOUT
   std::uint64_t controller_overflow{0};  // CAN_ERR_CRTL_RX/TX_OVERFLOW in the controller itself
+  std::uint64_t lost_arbitration{0};     // CAN_ERR_LOSTARB: a frame of ours lost arbitration (resent)
+  std::uint64_t protocol_errors{0};      // CAN_ERR_PROT: bit, form, stuff, CRC violations on the wire
+  std::uint64_t bus_errors{0};           // CAN_ERR_BUSERROR (drivers with berr-reporting on)
+  std::uint64_t transceiver_errors{0};   // CAN_ERR_TRX: CAN_H/CAN_L wiring faults the transceiver saw
+  std::uint64_t ack_errors{0};           // CAN_ERR_ACK: nobody acknowledged a frame (drives unpowered)
   std::uint64_t unexpected{0};           // IDs nobody asked for, or reads that are not a frame
 };
 
@@ -75,7 +80,8 @@ class CanBus {
 [[nodiscard]] bool filter_accepts(std::span<const canid_t> expected, const CanFrame& frame) noexcept;
 
 // Applies one error frame (CAN_ERR_FLAG set) to the state and counters, as both the SocketCAN
-// driver and the virtual bus must read error frames the same way.
+// driver and the virtual bus must read error frames the same way. Every class bit of the frame is
+// counted in its own counter (one frame often carries several, e.g. PROT with BUSERROR).
 void apply_error_frame(const CanFrame& frame, BusState& state, CanCounters& counters) noexcept;
 
 // Error frames as the kernel's CAN drivers produce them, for tests and simulators.
@@ -83,5 +89,8 @@ void apply_error_frame(const CanFrame& frame, BusState& state, CanCounters& coun
 [[nodiscard]] CanFrame make_restarted_error_frame() noexcept;
 [[nodiscard]] CanFrame make_controller_error_frame(std::uint8_t crtl_flags) noexcept;  // CAN_ERR_CRTL_*
 [[nodiscard]] CanFrame make_tx_timeout_error_frame() noexcept;
+// Any classes (CAN_ERR_*) with the error frame's eight data bytes (data[0] LOSTARB bit,
+// data[1] CRTL, data[2..3] PROT type and location, data[4] TRX).
+[[nodiscard]] CanFrame make_error_frame(canid_t classes, std::span<const std::uint8_t> data = {}) noexcept;
 
 }  // namespace sslbpinn::hal

@@ -6,6 +6,8 @@
 #include <string>
 #include <string_view>
 
+#include <linux/can/error.h>
+
 #include "sslbpinn/hal/can_bus.hpp"
 #include "sslbpinn/hal/result.hpp"
 
@@ -15,6 +17,13 @@ struct SocketCanOptions {
   // Turn on CAN_RAW_FD_FRAMES when the interface MTU is CANFD_MTU. Off: classic only.
   bool allow_fd{true};
 };
+
+// The error classes the socket subscribes to (CAN_RAW_ERR_FILTER): every class that reports a
+// fault on the wire or in the controller, each counted in CanCounters by apply_error_frame.
+// Left out: CAN_ERR_CNT, which only flags the error counters in data[6..7] of another class.
+inline constexpr can_err_mask_t kSocketCanErrorMask = CAN_ERR_TX_TIMEOUT | CAN_ERR_LOSTARB | CAN_ERR_CRTL |
+                                                      CAN_ERR_PROT | CAN_ERR_TRX | CAN_ERR_ACK | CAN_ERR_BUSOFF |
+                                                      CAN_ERR_BUSERROR | CAN_ERR_RESTARTED;
 
 // The step of open() that failed, so the error text can say what to do about it.
 enum class SocketCanStep : std::uint8_t { socket, find_interface, interface_flags, bind, setsockopt, mtu };
