@@ -73,7 +73,12 @@ std::vector<std::pair<std::string, std::uint64_t>> CanBackend::counters() const 
           {"tx_queue_full", c.tx_queue_full},     {"tx_errors", c.tx_errors},
           {"command_clamped", c.command_clamped}, {"drive_faults", c.drive_faults},
           {"bus_error_frames", b.error_frames},   {"bus_off", b.bus_off},
-          {"error_passive", b.error_passive},     {"rx_overflow", b.rx_overflow},
+          {"error_passive", b.error_passive},     {"error_warning", b.error_warning},
+          {"bus_restarted", b.restarted},         {"tx_timeouts", b.tx_timeouts},
+          {"controller_overflow", b.controller_overflow},
+          {"lost_arbitration", b.lost_arbitration}, {"protocol_errors", b.protocol_errors},
+          {"bus_errors", b.bus_errors},           {"transceiver_errors", b.transceiver_errors},
+          {"ack_errors", b.ack_errors},           {"rx_overflow", b.rx_overflow},
           {"unexpected_frames", b.unexpected}};
 }
 

@@ -423,13 +423,15 @@ ActuatorStatus MotorDriver::enable(std::int64_t deadline_ns) noexcept {
   }
   for (std::size_t j = 0; j < n; ++j) frames[j] = odrive::encode_clear_errors(config_.joints[j].motor_id);
   if (ActuatorStatus s = send_to_all(frames.data(), n, false); !s.ok()) return s;
-  for (std::size_t j = 0; j < n; ++j) {
-    frames[j] = odrive::encode_set_axis_state(config_.joints[j].motor_id, odrive::kAxisStateClosedLoop);
-  }
-  if (ActuatorStatus s = send_to_all(frames.data(), n, false); !s.ok()) return s;
+  // The mode before the state: an axis entering closed loop runs whatever mode it has saved
+  // (position control by default) until Set_Controller_Mode arrives.
   for (std::size_t j = 0; j < n; ++j) {
     frames[j] = odrive::encode_set_controller_mode(config_.joints[j].motor_id, odrive::kControlModeTorque,
                                                    odrive::kInputModePassthrough);
+  }
+  if (ActuatorStatus s = send_to_all(frames.data(), n, false); !s.ok()) return s;
+  for (std::size_t j = 0; j < n; ++j) {
+    frames[j] = odrive::encode_set_axis_state(config_.joints[j].motor_id, odrive::kAxisStateClosedLoop);
   }
   if (ActuatorStatus s = send_to_all(frames.data(), n, false); !s.ok()) return s;
   ActuatorStatus s = wait_confirm(Confirm::closed_loop, deadline_ns, "Set_Axis_State(closed loop)");

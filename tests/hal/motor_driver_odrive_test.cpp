@@ -73,7 +73,9 @@ class OdriveDriverTest : public ::testing::Test {
   std::int64_t sim_time_{0};
 };
 
-TEST_F(OdriveDriverTest, EnableSendsClearErrorsThenClosedLoopThenTorqueMode) {
+// Clear_Errors, then torque control (passthrough), and only then the closed-loop request: an axis
+// entering closed loop before its mode is set runs the mode it has saved.
+TEST_F(OdriveDriverTest, EnableSendsClearErrorsThenTorqueModeThenClosedLoop) {
   plant_.odrive(1).raise_error(0x20);  // a stale fault that Clear_Errors must clear first
   plant_.start();
   const ActuatorStatus s = driver_->enable(monotonic_now_ns() + 500 * kMs);
@@ -92,11 +94,12 @@ TEST_F(OdriveDriverTest, EnableSendsClearErrorsThenClosedLoopThenTorqueMode) {
   ASSERT_EQ(log.size(), 6U);
   EXPECT_EQ(log[0], odrive::encode_clear_errors(0));
   EXPECT_EQ(log[1], odrive::encode_clear_errors(5));
-  EXPECT_EQ(log[2], odrive::encode_set_axis_state(0, 8));
-  EXPECT_EQ(log[3], odrive::encode_set_axis_state(5, 8));
-  EXPECT_EQ(log[4], odrive::encode_set_controller_mode(0, 1, 1));
-  EXPECT_EQ(log[5], odrive::encode_set_controller_mode(5, 1, 1));
-  EXPECT_EQ(log[3].raw.can_id, 0x0A7U);  // 5 << 5 | 0x07
+  EXPECT_EQ(log[2], odrive::encode_set_controller_mode(0, 1, 1));
+  EXPECT_EQ(log[3], odrive::encode_set_controller_mode(5, 1, 1));
+  EXPECT_EQ(log[4], odrive::encode_set_axis_state(0, 8));
+  EXPECT_EQ(log[5], odrive::encode_set_axis_state(5, 8));
+  EXPECT_EQ(log[3].raw.can_id, 0x0ABU);  // 5 << 5 | 0x0B
+  EXPECT_EQ(log[5].raw.can_id, 0x0A7U);  // 5 << 5 | 0x07
 }
 
 TEST_F(OdriveDriverTest, EnableReportsAnAxisWithoutHeartbeat) {
