@@ -190,6 +190,8 @@ Decoded<MitReply> decode_reply(const CanFrame& f, canid_t host_id, std::uint8_t 
     d.value.p = to_float(p, l.p_min, l.p_max, kPositionBits);
     d.value.v = to_float(v, l.v_min, l.v_max, kVelocityBits);
     d.value.t = to_float(t, l.t_min, l.t_max, kTorqueBits);
+    d.value.p_saturated = p == 0 || p == full_scale(kPositionBits);
+    d.value.v_saturated = v == 0 || v == full_scale(kVelocityBits);
     if (f.raw.len == 8) {
       d.value.has_status = true;
       d.value.temperature_raw = b[6];

@@ -91,6 +91,14 @@ std::uint8_t MotorDriver::odrive_axis_state(std::size_t joint) const noexcept {
   return axis_state_[std::min(joint, kMaxJoints - 1)];
 }
 
+std::uint32_t MotorDriver::saturated_mask() const noexcept {
+  std::uint32_t mask = 0;
+  for (std::size_t j = 0; j < config_.joint_count; ++j) {
+    if (feedback_[j].saturated) mask |= bit(j);
+  }
+  return mask;
+}
+
 int MotorDriver::joint_of_motor(std::uint32_t motor_id) const noexcept {
   for (std::size_t j = 0; j < config_.joint_count; ++j) {
     if (config_.joints[j].motor_id == motor_id) return static_cast<int>(j);
@@ -132,9 +140,12 @@ ActuatorStatus MotorDriver::command_torque(std::span<const double> tau) noexcept
 }
 
 ActuatorStatus MotorDriver::send_one(std::size_t j, const CanFrame& frame) noexcept {
+  // Taken before the send: the answer may arrive before send() returns.
+  const std::int64_t now = monotonic_now_ns();
   switch (bus_->send(frame)) {
     case SendStatus::ok:
       ++counters_.commands_sent;
+      sent_ns_[j] = now;
       return ActuatorStatus::success();
     case SendStatus::queue_full:
       ++counters_.tx_queue_full;
@@ -188,8 +199,19 @@ ActuatorStatus MotorDriver::write() noexcept {
   return status;
 }
 
+void MotorDriver::store_feedback(std::size_t j, double motor_p, double motor_v, double motor_t,
+                                 std::int64_t rx_time_ns, bool saturated) noexcept {
+  const JointMapping& m = config_.joints[j];
+  JointFeedback& fb = feedback_[j];
+  fb.position = m.direction * (motor_p - m.zero_offset) / m.gear_ratio;
+  fb.velocity = m.direction * motor_v / m.gear_ratio;
+  fb.torque = m.direction * motor_t * m.gear_ratio;
+  fb.rx_time_ns = rx_time_ns;
+  fb.saturated = saturated;
+}
+
 void MotorDriver::accept_feedback(std::size_t j, double motor_p, double motor_v, double motor_t,
-                                  std::int64_t rx_time_ns) noexcept {
+                                  std::int64_t rx_time_ns, bool saturated) noexcept {
   // A duplicate is a second reply within one read; ODrive estimates streaming in while an enable
   // or disable waits for its confirmation are not.
   if (reading_ && (received_in_read_ & bit(j)) != 0) ++counters_.duplicate_replies;
@@ -197,13 +219,8 @@ void MotorDriver::accept_feedback(std::size_t j, double motor_p, double motor_v,
   received_now_ |= bit(j);
   awaiting_ &= ~bit(j);
   ++counters_.replies;
-  const JointMapping& m = config_.joints[j];
-  JointFeedback& fb = feedback_[j];
-  fb.position = m.direction * (motor_p - m.zero_offset) / m.gear_ratio;
-  fb.velocity = m.direction * motor_v / m.gear_ratio;
-  fb.torque = m.direction * motor_t * m.gear_ratio;
-  fb.rx_time_ns = rx_time_ns;
-  fb.fresh = true;
+  store_feedback(j, motor_p, motor_v, motor_t, rx_time_ns, saturated);
+  feedback_[j].fresh = true;
 }
 
 void MotorDriver::handle_mit(const ReceivedFrame& rx) noexcept {
@@ -236,8 +253,21 @@ void MotorDriver::handle_mit(const ReceivedFrame& rx) noexcept {
   if (d.value.has_status) {
     if (d.value.error_code != 0) ++counters_.drive_faults;
     feedback_[ju].drive_error = d.value.error_code;
+    if (d.value.error_code != 0 && enabled_ && drive_fault_.ok()) {
+      drive_fault_ = ActuatorStatus::failure(ActuatorError::drive_fault, j,
+                                             "joint %zu (motor id %" PRIu32 "): drive reports error code 0x%02X",
+                                             ju, m.motor_id, static_cast<unsigned>(d.value.error_code));
+    }
   }
-  accept_feedback(ju, d.value.p, d.value.v, d.value.t, rx.rx_time_ns);
+  const bool saturated = d.value.p_saturated || d.value.v_saturated;
+  // One reply per frame and no sequence number: a reply stamped before the motor's latest frame
+  // went out answers an earlier one. Taking it as the answer would hide a drive a period behind.
+  if (rx.rx_time_ns > 0 && rx.rx_time_ns <= sent_ns_[ju]) {
+    ++counters_.late_replies;
+    store_feedback(ju, d.value.p, d.value.v, d.value.t, rx.rx_time_ns, saturated);
+    return;
+  }
+  accept_feedback(ju, d.value.p, d.value.v, d.value.t, rx.rx_time_ns, saturated);
 }
 
 void MotorDriver::handle_odrive(const ReceivedFrame& rx) noexcept {
@@ -263,8 +293,17 @@ void MotorDriver::handle_odrive(const ReceivedFrame& rx) noexcept {
     axis_state_[ju] = d.value.axis_state;
     feedback_[ju].drive_error = d.value.axis_error;
     heartbeat_seen_ |= bit(ju);
-    if (d.value.axis_error != 0 || (enabled_ && d.value.axis_state != odrive::kAxisStateClosedLoop)) {
+    const bool left_closed_loop = enabled_ && d.value.axis_state != odrive::kAxisStateClosedLoop;
+    if (d.value.axis_error != 0 || left_closed_loop) {
       ++counters_.drive_faults;
+      if (enabled_ && drive_fault_.ok()) {
+        drive_fault_ = ActuatorStatus::failure(
+            ActuatorError::drive_fault, j,
+            "joint %zu (node %" PRIu32 "): axis_error 0x%08" PRIX32 ", axis state %u (%.*s) while running", ju, node,
+            d.value.axis_error, static_cast<unsigned>(d.value.axis_state),
+            static_cast<int>(odrive::axis_state_name(d.value.axis_state).size()),
+            odrive::axis_state_name(d.value.axis_state).data());
+      }
     }
     return;
   }
@@ -277,7 +316,7 @@ void MotorDriver::handle_odrive(const ReceivedFrame& rx) noexcept {
     ++counters_.malformed;
     return;
   }
-  accept_feedback(ju, d.value.position_rad, d.value.velocity_rad_s, tau_motor_[ju], rx.rx_time_ns);
+  accept_feedback(ju, d.value.position_rad, d.value.velocity_rad_s, tau_motor_[ju], rx.rx_time_ns, false);
 }
 
 void MotorDriver::handle(const ReceivedFrame& rx) noexcept {
@@ -327,6 +366,8 @@ ActuatorStatus MotorDriver::read_until(std::int64_t deadline_ns) noexcept {
     return ActuatorStatus::failure(ActuatorError::bus_off, -1, "bus-off while reading feedback");
   }
   if (wait_failed) return ActuatorStatus::failure(ActuatorError::bus_error, -1, "waiting on the bus failed");
+  // Ahead of a missing reply: the fault is why the drive may not answer, and the stop needs its code.
+  if (!drive_fault_.ok()) return drive_fault_;
   if (missing != 0) {
     const auto j = static_cast<std::size_t>(std::countr_zero(missing));
     const JointFeedback& fb = feedback_[j];
@@ -411,13 +452,27 @@ ActuatorStatus MotorDriver::enable(std::int64_t deadline_ns) noexcept {
   drain();  // frames from before the request must not count as its confirmation
   awaiting_ = 0;
   heartbeat_seen_ = 0;
+  drive_fault_ = {};
+  consecutive_tx_drops_ = 0;
   tau_motor_.fill(0.0);  // never resume with a torque stored before the drives were enabled
   std::array<CanFrame, kMaxJoints> frames{};
   const std::size_t n = config_.joint_count;
   if (config_.protocol == MotorProtocol::mit) {
-    for (std::size_t j = 0; j < n; ++j) frames[j] = mit::make_special(config_.joints[j].motor_id, mit::Special::enter_motor_mode);
+    for (std::size_t j = 0; j < n; ++j) {
+      frames[j] = mit::make_special(config_.joints[j].motor_id, mit::Special::enter_motor_mode);
+      feedback_[j].drive_error = 0;  // what the replies to this request report
+    }
     if (ActuatorStatus s = send_to_all(frames.data(), n, true); !s.ok()) return s;
     ActuatorStatus s = wait_confirm(Confirm::reply, deadline_ns, "enter motor mode");
+    for (std::size_t j = 0; j < n && s.ok(); ++j) {
+      // A drive that answers with an error code would stop the first tick: refuse it here.
+      if (feedback_[j].drive_error != 0) {
+        s = ActuatorStatus::failure(ActuatorError::drive_fault, static_cast<int>(j),
+                                    "joint %zu (motor id %" PRIu32 "): drive reports error code 0x%02" PRIX32
+                                    " in its reply to enter motor mode",
+                                    j, config_.joints[j].motor_id, feedback_[j].drive_error);
+      }
+    }
     enabled_ = s.ok();
     return s;
   }
@@ -441,6 +496,7 @@ ActuatorStatus MotorDriver::enable(std::int64_t deadline_ns) noexcept {
 
 ActuatorStatus MotorDriver::disable(std::int64_t deadline_ns) noexcept {
   enabled_ = false;
+  drive_fault_ = {};
   tau_motor_.fill(0.0);
   drain();
   awaiting_ = 0;

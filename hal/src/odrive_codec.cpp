@@ -20,6 +20,25 @@ std::uint32_t get_u32_le(const std::uint8_t* src) noexcept {
 
 float get_f32_le(const std::uint8_t* src) noexcept { return std::bit_cast<float>(get_u32_le(src)); }
 
+std::string_view axis_state_name(std::uint32_t state) noexcept {
+  switch (state) {
+    case 0: return "undefined";
+    case 1: return "idle";
+    case 2: return "startup sequence";
+    case 3: return "full calibration sequence";
+    case 4: return "motor calibration";
+    case 6: return "encoder index search";
+    case 7: return "encoder offset calibration";
+    case 8: return "closed loop";
+    case 9: return "lockin spin";
+    case 10: return "encoder dir find";
+    case 11: return "homing";
+    case 12: return "encoder hall polarity calibration";
+    case 13: return "encoder hall phase calibration";
+    default: return "unknown";
+  }
+}
+
 namespace {
 
 CanFrame frame(std::uint32_t node, std::uint32_t cmd, std::uint8_t len) noexcept {

@@ -225,6 +225,40 @@ TEST(MitCodec, ReplyBeyondLimitsSaturates) {
   EXPECT_DOUBLE_EQ(d.value.t, 18.0);
 }
 
+TEST(MitCodec, ReplyAtTheEndCodeOfPositionOrVelocityIsSaturated) {
+  const MitLimits& l = kAk80_9Limits;
+  // b1..b2 = p16, b3 = v[11:4], b4 = v[3:0] << 4 | t[11:8]; t = 0x7FF (mid-range) throughout.
+  const auto reply = [](int p, int v) {
+    return CanFrame::classic(0, {0x04, static_cast<std::uint8_t>(p >> 8), static_cast<std::uint8_t>(p & 0xFF),
+                                 static_cast<std::uint8_t>(v >> 4), static_cast<std::uint8_t>(((v & 0xF) << 4) | 0x7),
+                                 0xFF});
+  };
+  struct Case {
+    int p, v;
+    bool p_sat, v_sat;
+  };
+  const Case cases[] = {{0xFFFF, 0x7FF, true, false}, {0x0000, 0x7FF, true, false}, {0x7FFF, 0xFFF, false, true},
+                        {0x7FFF, 0x000, false, true}, {0xFFFF, 0x000, true, true},  {0xFFFE, 0xFFE, false, false},
+                        {0x0001, 0x001, false, false}, {0x7FFF, 0x7FF, false, false}};
+  for (const Case& c : cases) {
+    const Decoded<MitReply> d = mit::decode_reply(reply(c.p, c.v), 0, 4, l);
+    ASSERT_TRUE(d.ok());
+    EXPECT_EQ(d.value.p_saturated, c.p_sat) << std::hex << c.p << " " << c.v;
+    EXPECT_EQ(d.value.v_saturated, c.v_sat) << std::hex << c.p << " " << c.v;
+  }
+  // A torque at its end code is the drive at its current limit: a reading, not saturation.
+  const Decoded<MitReply> t = mit::decode_reply(CanFrame::classic(0, {0x04, 0x7F, 0xFF, 0x7F, 0xFF, 0xFF}), 0, 4, l);
+  ASSERT_TRUE(t.ok());
+  EXPECT_DOUBLE_EQ(t.value.t, 18.0);
+  EXPECT_FALSE(t.value.p_saturated || t.value.v_saturated);
+  // A drive reporting beyond its range sends the end code: saturated both ways.
+  const Decoded<MitReply> beyond = mit::decode_reply(
+      mit::encode_reply(0, MitReply{4, 40.0, -900.0, 0.0, false, 0, 0}, l, false), 0, 4, l);
+  ASSERT_TRUE(beyond.ok());
+  EXPECT_TRUE(beyond.value.p_saturated);
+  EXPECT_TRUE(beyond.value.v_saturated);
+}
+
 TEST(MitCodec, MalformedRepliesAreRejectedWithTheirReason) {
   const MitLimits& l = kAk80_9Limits;
   const CanFrame good = CanFrame::classic(0, {0x02, 0xA0, 0x00, 0x3E, 0x8C, 0x00});

@@ -8,6 +8,7 @@
 
 #include "drive_plant.hpp"
 #include "sslbpinn/hal/motor_driver.hpp"
+#include "sslbpinn/hal/odrive_codec.hpp"
 
 namespace {
 std::atomic<bool> g_counting{false};
@@ -84,6 +85,47 @@ TEST(MotorDriverAllocation, ThousandMitTicksIncludingMissingRepliesAllocateNothi
   EXPECT_EQ(driver.counters().command_not_finite, 20U);
 }
 
+TEST(MotorDriverAllocation, MitDriveFaultSaturatedAndLateRepliesAllocateNothing) {
+  sim::VirtualCanLink link(64);
+  testing::DrivePlant plant(link.device());
+  plant.add_mit(sim::MitEmulatorConfig{1, 0, kAk80_9Limits, 25, false});
+  plant.add_mit(sim::MitEmulatorConfig{2, 0, kAk80_9Limits, 25, true});
+  MotorDriverConfig c;
+  c.joint_count = 2;
+  c.joints[0].motor_id = 1;
+  c.joints[1].motor_id = 2;
+  Result<MotorDriver> d = MotorDriver::create(link.host(), c);
+  ASSERT_TRUE(d.ok());
+  MotorDriver& driver = d.value();
+  plant.start();
+  ASSERT_TRUE(driver.enable(monotonic_now_ns() + 200 * kMs).ok());
+  plant.stop();
+
+  std::size_t faults = 0, saturated = 0;
+  g_allocations = 0;
+  g_counting = true;
+  for (int i = 0; i < 300; ++i) {
+    // Saturated readings on motor 1 every other tick; from tick 100 on a reply of motor 2 that
+    // arrives before the command (late); from tick 200 on motor 2's error byte.
+    plant.state(0) = {i % 2 == 0 ? 20.0 : 1.0, 0.0, 0.0};
+    if (i >= 100) {
+      (void)link.device().send(mit::encode_reply(0, MitReply{2, 0.1, 0.0, 0.0, true, 0, 0}, kAk80_9Limits, true));
+    }
+    if (i == 200) plant.mit(1).set_error_code(0x05);
+    const double tau[2] = {0.01, -0.01};
+    (void)driver.command_torque(tau);
+    (void)driver.write();
+    plant.pump(monotonic_now_ns());
+    if (driver.read_until(monotonic_now_ns() + 2 * kMs).error == ActuatorError::drive_fault) ++faults;
+    if (driver.saturated_mask() != 0) ++saturated;
+  }
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0U);
+  EXPECT_EQ(faults, 100U);
+  EXPECT_EQ(saturated, 150U);
+  EXPECT_EQ(driver.counters().late_replies, 200U);
+}
+
 TEST(MotorDriverAllocation, ThousandOdriveTicksAllocateNothing) {
   sim::VirtualCanLink link(64);
   testing::DrivePlant plant(link.device());
@@ -113,9 +155,21 @@ TEST(MotorDriverAllocation, ThousandOdriveTicksAllocateNothing) {
     plant.pump(sim_time);
     if (driver.read_until(monotonic_now_ns() + 2 * kMs).ok()) ++ok_reads;
   }
+  // A fault in the drive: the axis idles with an error, and every read reports it.
+  plant.odrive(1).raise_error(odrive::kErrorEstopRequested);
+  std::size_t faults = 0;
+  for (int i = 0; i < 200; ++i) {
+    (void)driver.write();
+    sim_time += kMs;
+    plant.pump(sim_time);
+    if (driver.read_until(monotonic_now_ns() + 2 * kMs).error == ActuatorError::drive_fault) ++faults;
+  }
   g_counting = false;
   EXPECT_EQ(g_allocations.load(), 0U);
   EXPECT_EQ(ok_reads, 1000U);
+  // The next heartbeat is due within its 5 ms period; every read from then on reports the fault.
+  EXPECT_GE(faults, 195U);
+  EXPECT_LE(faults, 200U);
 }
 
 }  // namespace

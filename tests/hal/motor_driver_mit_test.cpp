@@ -1,6 +1,8 @@
 // MotorDriver with MIT-mode motors over the virtual bus: frames, mapping, staleness, anomalies.
 #include <gtest/gtest.h>
 
+#include <linux/can/error.h>
+
 #include <cmath>
 #include <limits>
 
@@ -161,6 +163,8 @@ TEST_F(MitDriverTest, TickMapsSignGearAndOffsetBothWays) {
   EXPECT_LE(f0.rx_time_ns, monotonic_now_ns());
   EXPECT_EQ(driver_->stale_mask(), 0U);
   EXPECT_EQ(driver_->counters().missing_replies, 0U);
+  EXPECT_EQ(driver_->counters().late_replies, 0U);  // answers that came after their command
+  EXPECT_EQ(driver_->saturated_mask(), 0U);
 }
 
 TEST_F(MitDriverTest, MissingReplyMarksJointStaleAndKeepsLastValue) {
@@ -228,13 +232,131 @@ TEST_F(MitDriverTest, WrongIdUnknownMotorMalformedAndDuplicateRepliesAreCounted)
   EXPECT_NEAR(driver_->feedback(0).position, 1.25, qp);
 }
 
-TEST_F(MitDriverTest, DriveErrorCodeInDlc8ReplyIsCountedAndReported) {
+TEST_F(MitDriverTest, DriveErrorCodeWhileEnabledIsADriveFaultUntilTheDisable) {
   enable();
-  plant_.mit(1).set_error_code(0x05);
   ASSERT_TRUE(tick().ok());
+  plant_.mit(1).set_error_code(0x05);
+  ActuatorStatus s = tick();
+  EXPECT_EQ(s.error, ActuatorError::drive_fault);
+  EXPECT_EQ(s.joint, 1);
+  EXPECT_EQ(s.what(), "joint 1 (motor id 2): drive reports error code 0x05");
   EXPECT_EQ(driver_->feedback(1).drive_error, 0x05U);
   EXPECT_EQ(driver_->feedback(0).drive_error, 0U);  // DLC 6 motor has no error byte
+  EXPECT_TRUE(driver_->feedback(1).fresh);          // the reading itself is kept
   EXPECT_EQ(driver_->counters().drive_faults, 1U);
+  // The drive clearing its code does not clear the fault: it stays until the disable.
+  plant_.mit(1).set_error_code(0);
+  s = tick();
+  EXPECT_EQ(s.error, ActuatorError::drive_fault);
+  EXPECT_EQ(s.what(), "joint 1 (motor id 2): drive reports error code 0x05");
+  EXPECT_EQ(driver_->counters().drive_faults, 1U);
+  plant_.start();
+  ASSERT_TRUE(driver_->disable(monotonic_now_ns() + 200 * kMs).ok());
+  plant_.stop();
+  // Disabled, a code is counted but is no fault of a running joint.
+  plant_.mit(1).set_error_code(0x07);
+  EXPECT_TRUE(tick().ok());
+  EXPECT_EQ(driver_->counters().drive_faults, 2U);
+}
+
+TEST_F(MitDriverTest, EnableFailsOnAnErrorCodeInTheReplyToEnterMotorMode) {
+  plant_.mit(1).set_error_code(0x03);
+  plant_.start();
+  ActuatorStatus s = driver_->enable(monotonic_now_ns() + 200 * kMs);
+  plant_.stop();
+  EXPECT_EQ(s.error, ActuatorError::drive_fault);
+  EXPECT_EQ(s.joint, 1);
+  EXPECT_EQ(s.what(), "joint 1 (motor id 2): drive reports error code 0x03 in its reply to enter motor mode");
+  EXPECT_FALSE(driver_->enabled());
+  // Cleared in the drive: the next enable goes through and the ticks run.
+  plant_.mit(1).set_error_code(0);
+  plant_.start();
+  s = driver_->enable(monotonic_now_ns() + 200 * kMs);
+  plant_.stop();
+  ASSERT_TRUE(s.ok()) << s.what();
+  EXPECT_TRUE(driver_->enabled());
+  EXPECT_TRUE(tick().ok());
+}
+
+TEST_F(MitDriverTest, ReadingsAtTheEndCodeOfPositionOrVelocityAreSaturated) {
+  enable();
+  // Motor 1 beyond p_max = 12.5 (code 0xFFFF); motor 2 below v_min = -50 (code 0).
+  plant_.state(0) = {20.0, 0.0, 0.0};
+  plant_.state(1) = {1.0, -60.0, 0.0};
+  ASSERT_TRUE(tick().ok());
+  EXPECT_TRUE(driver_->feedback(0).saturated);
+  EXPECT_TRUE(driver_->feedback(1).saturated);
+  EXPECT_EQ(driver_->saturated_mask(), 0b11U);
+  EXPECT_DOUBLE_EQ(driver_->feedback(0).position, 12.5);  // the bound, not the 20 rad
+  // One code inside each end is a value: p = 12.49 -> 65508, v = -49.9 -> code 4.
+  plant_.state(0) = {12.49, 0.0, 0.0};
+  plant_.state(1) = {-12.49, -49.9, 0.0};
+  ASSERT_TRUE(tick().ok());
+  EXPECT_EQ(driver_->saturated_mask(), 0U);
+  // p code 0 and v code 0xFFF as well.
+  plant_.state(0) = {-13.0, 0.0, 0.0};
+  plant_.state(1) = {1.0, 55.0, 0.0};
+  ASSERT_TRUE(tick().ok());
+  EXPECT_EQ(driver_->saturated_mask(), 0b11U);
+  // A missing reply keeps the last reading, and with it its saturation.
+  plant_.mute(1, true);
+  plant_.state(0) = {0.0, 0.0, 0.0};
+  EXPECT_EQ(tick().error, ActuatorError::no_reply);
+  EXPECT_EQ(driver_->saturated_mask(), 0b10U);
+}
+
+TEST_F(MitDriverTest, ADriveOneTickBehindIsStaleEveryTickNotFresh) {
+  enable();
+  ASSERT_TRUE(tick().ok());
+  sim::VirtualCanBus& dev = link_.device();
+  // Motor 2 answers each command only after the host's read of it has ended: its reply to the
+  // previous command arrives just before the next command goes out.
+  plant_.mute(1, true);
+  EXPECT_EQ(tick(kMs / 2).error, ActuatorError::no_reply);  // the first lagging command
+  for (int k = 0; k < 5; ++k) {
+    const double p = 0.5 + 0.25 * k;  // motor side; joint 1 = -(p - 0.5) / 2
+    ASSERT_EQ(dev.send(mit::encode_reply(0, MitReply{2, p, 0.0, 0.0, true, 0, 0}, L, true)), SendStatus::ok);
+    const ActuatorStatus s = tick(kMs / 2);
+    EXPECT_EQ(s.error, ActuatorError::no_reply) << k;
+    EXPECT_EQ(s.joint, 1) << k;
+    EXPECT_EQ(driver_->stale_mask(), 0b10U) << k;
+    EXPECT_FALSE(driver_->feedback(1).fresh) << k;
+    EXPECT_TRUE(driver_->feedback(0).fresh) << k;
+    // The late reply's values are the joint's latest feedback.
+    EXPECT_NEAR(driver_->feedback(1).position, -(p - 0.5) / 2.0, qp) << k;
+  }
+  EXPECT_EQ(driver_->counters().late_replies, 5U);
+  EXPECT_EQ(driver_->counters().missing_replies, 6U);
+  EXPECT_EQ(driver_->counters().duplicate_replies, 0U);
+  // Back in step: the answer comes after its command and is fresh again.
+  plant_.mute(1, false);
+  ASSERT_TRUE(tick().ok());
+  EXPECT_EQ(driver_->stale_mask(), 0U);
+  EXPECT_EQ(driver_->counters().late_replies, 5U);
+}
+
+TEST_F(MitDriverTest, ErrorFramesOfEveryClassNeverReachTheDriverAsReplies) {
+  enable();
+  link_.host().clear_filter();
+  // Payloads that would decode as a reply from motor 1 to host ID 0.
+  const std::uint8_t reply_like[8] = {0x01, 0x80, 0x00, 0x80, 0x08, 0x00, 0x00, 0x05};
+  const canid_t classes[] = {CAN_ERR_PROT | CAN_ERR_BUSERROR, CAN_ERR_TRX, CAN_ERR_LOSTARB, CAN_ERR_ACK,
+                             CAN_ERR_CRTL, CAN_ERR_TX_TIMEOUT, 0U};
+  const std::uint64_t replies = driver_->counters().replies;
+  for (const canid_t cls : classes) link_.host().inject_error_frame(make_error_frame(cls, reply_like));
+  (void)driver_->read_until(monotonic_now_ns());
+  EXPECT_EQ(driver_->counters().replies, replies);
+  EXPECT_EQ(driver_->counters().malformed + driver_->counters().wrong_id + driver_->counters().unknown_motor, 0U);
+  EXPECT_EQ(driver_->counters().drive_faults, 0U);
+  const CanCounters c = link_.host().counters();
+  EXPECT_EQ(c.error_frames, 7U);
+  EXPECT_EQ(c.protocol_errors, 1U);
+  EXPECT_EQ(c.bus_errors, 1U);
+  EXPECT_EQ(c.transceiver_errors, 1U);
+  EXPECT_EQ(c.lost_arbitration, 1U);
+  EXPECT_EQ(c.ack_errors, 1U);
+  EXPECT_EQ(c.tx_timeouts, 1U);
+  EXPECT_EQ(link_.host().state(), BusState::error_active);
 }
 
 TEST_F(MitDriverTest, CommandsAreClampedAndNonFiniteTorqueBecomesZero) {

@@ -225,17 +225,52 @@ TEST_F(OdriveDriverTest, MissingEstimateIsStaleAndNonFiniteEstimateIsOutOfRange)
   EXPECT_EQ(driver_->feedback(1).position, before);  // the NaN never reached the feedback
 }
 
-TEST_F(OdriveDriverTest, HeartbeatWithErrorWhileEnabledIsADriveFault) {
+TEST_F(OdriveDriverTest, HeartbeatWithErrorWhileEnabledIsADriveFaultUntilTheDisable) {
   enable();
   ASSERT_TRUE(tick().ok());
   plant_.odrive(0).raise_error(odrive::kErrorWatchdogTimerExpired);
   sim_time_ += 10 * kMs;  // past the 5 ms heartbeat period
-  (void)driver_->write();
-  plant_.pump(sim_time_);
-  (void)driver_->read_until(monotonic_now_ns() + 2 * kMs);
+  ActuatorStatus s = tick();
+  EXPECT_EQ(s.error, ActuatorError::drive_fault);
+  EXPECT_EQ(s.joint, 0);
+  EXPECT_EQ(s.what(), "joint 0 (node 0): axis_error 0x01000000, axis state 1 (idle) while running");
   EXPECT_EQ(driver_->feedback(0).drive_error, odrive::kErrorWatchdogTimerExpired);
   EXPECT_EQ(driver_->odrive_axis_state(0), 1);
   EXPECT_GE(driver_->counters().drive_faults, 1U);
+  EXPECT_EQ(driver_->stale_mask(), 0U);  // estimates keep streaming: the fault is not a missing reply
+  // Reported on every read until the disable, heartbeat or not.
+  s = tick();
+  EXPECT_EQ(s.error, ActuatorError::drive_fault);
+  EXPECT_EQ(s.what(), "joint 0 (node 0): axis_error 0x01000000, axis state 1 (idle) while running");
+  plant_.start();
+  const ActuatorStatus d = driver_->disable(monotonic_now_ns() + 500 * kMs);
+  plant_.stop();
+  ASSERT_TRUE(d.ok()) << d.what();
+  sim_time_ = monotonic_now_ns();  // the axes ran on real time meanwhile
+  EXPECT_TRUE(tick().ok());  // idle with an error while disabled: counted, not a fault of a running joint
+}
+
+TEST_F(OdriveDriverTest, AnAxisLeavingClosedLoopWithoutAnErrorIsADriveFault) {
+  enable();
+  ASSERT_TRUE(tick().ok());
+  // Node 5 reports idle, axis_error 0 (someone sent it Set_Axis_State(idle), or it rebooted).
+  ASSERT_EQ(link_.device().send(odrive::encode_heartbeat(5, OdriveHeartbeat{0, 1, 0, 0})), SendStatus::ok);
+  const ActuatorStatus s = tick();
+  EXPECT_EQ(s.error, ActuatorError::drive_fault);
+  EXPECT_EQ(s.joint, 1);
+  EXPECT_EQ(s.what(), "joint 1 (node 5): axis_error 0x00000000, axis state 1 (idle) while running");
+  EXPECT_EQ(driver_->counters().drive_faults, 1U);
+}
+
+TEST_F(OdriveDriverTest, AClosedLoopHeartbeatWithoutErrorIsNoFaultAndFloatsNeverSaturate) {
+  enable();
+  sim_time_ += 10 * kMs;  // a heartbeat (closed loop, no error) is due with this tick's estimate
+  plant_.state(0) = {1e30, -1e30, 0.0};
+  ASSERT_TRUE(tick().ok());
+  EXPECT_EQ(driver_->odrive_axis_state(0), 8);
+  EXPECT_EQ(driver_->counters().drive_faults, 0U);
+  EXPECT_EQ(driver_->saturated_mask(), 0U);
+  EXPECT_GT(driver_->feedback(0).position, 1e30);
 }
 
 TEST_F(OdriveDriverTest, FramesFromUnknownNodesOrCommandsAreWrongId) {

@@ -102,6 +102,15 @@ TEST(OdriveCodec, RoundTripsOfEveryCommand) {
   }
 }
 
+TEST(OdriveCodec, AxisStateNamesOfFirmware06) {
+  EXPECT_EQ(odrive::axis_state_name(odrive::kAxisStateIdle), "idle");
+  EXPECT_EQ(odrive::axis_state_name(odrive::kAxisStateClosedLoop), "closed loop");
+  EXPECT_EQ(odrive::axis_state_name(4), "motor calibration");
+  EXPECT_EQ(odrive::axis_state_name(5), "unknown");  // not used by 0.6
+  EXPECT_EQ(odrive::axis_state_name(13), "encoder hall phase calibration");
+  EXPECT_EQ(odrive::axis_state_name(14), "unknown");
+}
+
 TEST(OdriveCodec, MalformedFramesAreRejectedWithTheirReason) {
   const CanFrame good = odrive::encode_encoder_estimates(3, 0.25F, 0.0F);
   ASSERT_TRUE(odrive::decode_encoder_estimates(good, 3).ok());

@@ -21,6 +21,9 @@ struct JointFeedback {
   std::int64_t rx_time_ns{0};  // 0 = never received
   bool fresh{false};
   std::uint32_t drive_error{0};  // drive-reported error code (MIT DLC-8 error byte, ODrive axis_error)
+  // The position or velocity of this reading was at the end of its field (MIT: a raw code of 0 or
+  // all ones): a bound, not a measurement. ODrive floats cannot saturate.
+  bool saturated{false};
 };
 
 enum class ActuatorError : std::uint8_t {
@@ -31,7 +34,7 @@ enum class ActuatorError : std::uint8_t {
   bus_error,       // the bus refused frames for another reason
   bus_off,
   no_reply,        // a joint did not answer before the deadline
-  drive_fault,     // the drive reported an error or an unexpected state
+  drive_fault,     // the drive reported an error or an unexpected state (while enabled: latched until disable)
 };
 
 [[nodiscard]] std::string_view to_string(ActuatorError e) noexcept;
@@ -61,6 +64,9 @@ struct ActuatorCounters {
   std::uint64_t replies{0};             // valid feedback frames accepted
   std::uint64_t missing_replies{0};     // joint-reads that ended stale
   std::uint64_t duplicate_replies{0};   // a second (or late) reply for a joint in one read
+  // MIT: replies received before the command they would answer was sent, i.e. answers to an
+  // earlier command (a drive a period behind); their values are kept, but not as fresh.
+  std::uint64_t late_replies{0};
   std::uint64_t wrong_id{0};            // frames with an identifier this driver does not use
   std::uint64_t unknown_motor{0};       // MIT reply naming a motor id that is not configured
   std::uint64_t malformed{0};           // wrong DLC or frame format

@@ -49,6 +49,11 @@ struct MitReply {
   bool has_status{false};
   std::uint8_t temperature_raw{0};
   std::uint8_t error_code{0};
+  // Decode only: the raw position or velocity code is at the end of its field (0 or all ones),
+  // so the value is the range's bound, not a measurement. Torque at its end is the drive at its
+  // current limit, a real reading.
+  bool p_saturated{false};
+  bool v_saturated{false};
 };
 
 namespace mit {
@@ -101,7 +106,8 @@ enum class Special : std::uint8_t { none, enter_motor_mode, exit_motor_mode, set
 // for a special frame since it goes to the host ID).
 [[nodiscard]] CanFrame encode_reply(canid_t host_id, const MitReply& reply, const MitLimits& limits,
                                     bool dlc8) noexcept;
-// Checks, in order: classic data frame, ID == host_id, DLC 6 or 8, data[0] == motor_id.
+// Checks, in order: classic data frame, ID == host_id, DLC 6 or 8, data[0] == motor_id. Sets
+// p_saturated / v_saturated for a code of 0 or (1 << bits) - 1.
 [[nodiscard]] Decoded<MitReply> decode_reply(const CanFrame& frame, canid_t host_id,
                                              std::uint8_t motor_id, const MitLimits& limits) noexcept;
 

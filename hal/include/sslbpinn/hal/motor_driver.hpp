@@ -52,6 +52,15 @@ struct MotorDriverConfig {
 // for 1 kHz), so read_until waits for one estimate per axis, and heartbeats update drive state.
 // ODrive feedback torque is the last commanded torque (Get_Torques is not streamed).
 // While disabled, write() sends zero torque so feedback keeps flowing and drive watchdogs stay fed.
+//
+// MIT replies carry no sequence number: a reply received before the motor's current command was
+// sent answers an earlier one. It is counted (late_replies) and its values become the joint's
+// feedback, but it does not make the joint fresh, so a drive a period behind shows as stale.
+//
+// Drive faults while enabled (MIT: a non-zero error byte in a DLC-8 reply; ODrive: a heartbeat
+// with axis_error != 0 or a state other than closed loop) make read_until return drive_fault,
+// naming the joint, the drive and the code, on every read until disable() or the next enable().
+// enable() itself fails on them (MIT: an error byte in a reply to enter motor mode).
 class MotorDriver final : public JointActuators {
  public:
   // Checks the whole configuration; errors name the field, the value and the allowed range.
@@ -76,6 +85,8 @@ class MotorDriver final : public JointActuators {
 
   // Joints that did not answer in the last read_until (bit j = joint j).
   [[nodiscard]] std::uint32_t stale_mask() const noexcept { return stale_mask_; }
+  // Joints whose latest reading is saturated (JointFeedback::saturated; bit j = joint j).
+  [[nodiscard]] std::uint32_t saturated_mask() const noexcept;
   // Last ODrive heartbeat state per joint (0 before the first heartbeat; MIT: always 0).
   [[nodiscard]] std::uint8_t odrive_axis_state(std::size_t joint) const noexcept;
   [[nodiscard]] const MotorDriverConfig& config() const noexcept { return config_; }
@@ -93,8 +104,10 @@ class MotorDriver final : public JointActuators {
   void handle_mit(const ReceivedFrame& rx) noexcept;
   void handle_odrive(const ReceivedFrame& rx) noexcept;
   int joint_of_motor(std::uint32_t motor_id) const noexcept;
-  void accept_feedback(std::size_t joint, double motor_p, double motor_v, double motor_t,
-                       std::int64_t rx_time_ns) noexcept;
+  void store_feedback(std::size_t joint, double motor_p, double motor_v, double motor_t, std::int64_t rx_time_ns,
+                      bool saturated) noexcept;
+  void accept_feedback(std::size_t joint, double motor_p, double motor_v, double motor_t, std::int64_t rx_time_ns,
+                       bool saturated) noexcept;
   bool confirmed(Confirm what, std::size_t joint) const noexcept;
 
   CanBus* bus_;
@@ -110,6 +123,8 @@ class MotorDriver final : public JointActuators {
   std::uint32_t stale_mask_{0};
   std::uint32_t heartbeat_seen_{0};   // ODrive joints with a heartbeat since the last enable/disable
   std::uint32_t consecutive_tx_drops_{0};
+  std::array<std::int64_t, kMaxJoints> sent_ns_{};  // MIT: when the last frame to each motor went out
+  ActuatorStatus drive_fault_{};      // the first drive fault while enabled; cleared by enable/disable
   ActuatorCounters counters_{};
   std::array<ReceivedFrame, 16> rx_buf_{};
 };

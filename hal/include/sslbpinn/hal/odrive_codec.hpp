@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <numbers>
+#include <string_view>
 
 #include "sslbpinn/hal/can_frame.hpp"
 #include "sslbpinn/hal/decode.hpp"
@@ -49,6 +50,10 @@ inline constexpr std::uint32_t kErrorEstopRequested = 0x02000000;
 
 inline constexpr std::uint32_t kMaxNodeId = 0x3F;  // 6 bits: can_id = node_id << 5 | cmd_id
 inline constexpr double kRadPerRev = 2.0 * std::numbers::pi;
+
+// The AxisState names of firmware 0.6 ("idle", "closed loop", "motor calibration", ...), for messages;
+// "unknown" for a number 0.6 does not define.
+[[nodiscard]] std::string_view axis_state_name(std::uint32_t state) noexcept;
 
 [[nodiscard]] constexpr canid_t make_id(std::uint32_t node_id, std::uint32_t cmd_id) noexcept {
   return ((node_id & kMaxNodeId) << 5U) | (cmd_id & 0x1FU);
