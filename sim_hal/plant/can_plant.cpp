@@ -67,6 +67,19 @@ std::string validate(const CanPlantConfig& c) {
   if (c.delay_ns < 0 || c.delay_ns > 1'000'000'000) return "delay: allowed 0..1 s";
   if (!std::isfinite(c.delay_from_s) || c.delay_from_s < 0.0) return "delay-from: allowed a time >= 0 s";
   if (!c.q0.allFinite()) return "q0: must be finite";
+  if (c.drive_fault_at_s >= 0.0) {
+    if (c.drive_fault_joint >= CanPlantConfig::kJoints) {
+      std::snprintf(buf, sizeof buf, "drive fault joint %zu: allowed 0..1", c.drive_fault_joint);
+      return buf;
+    }
+    const bool mit = c.protocol == hal::MotorProtocol::mit;
+    if (c.drive_fault_code == 0 || (mit && c.drive_fault_code > 0xFF)) {
+      std::snprintf(buf, sizeof buf, "drive fault code %" PRIu32 ": allowed %s", c.drive_fault_code,
+                    mit ? "1..255 (the MIT error byte)" : "non-zero ODrive axis_error bits");
+      return buf;
+    }
+    if (mit && !c.mit_reply_dlc8) return "drive fault: MIT drives report error codes only in DLC-8 replies (reply dlc8)";
+  }
   return {};
 }
 
@@ -104,6 +117,7 @@ hal::CanFrame CanPlant::mit_reply(std::size_t j) const noexcept {
   r.v = s.velocity;
   r.t = s.torque;
   r.has_status = cfg_.mit_reply_dlc8;
+  r.error_code = mit_[j].error_code();
   return hal::mit::encode_reply(cfg_.host_id, r, cfg_.limits, cfg_.mit_reply_dlc8);
 }
 
@@ -290,6 +304,16 @@ void CanPlant::timed_faults(std::int64_t now_ns) noexcept {
     ++stats_.error_frames;
     emit(hal::make_bus_off_error_frame(), now_ns, false);
   }
+  if (!drive_fault_raised_ && cfg_.drive_fault_at_s >= 0.0 && plant_time_ns_ >= seconds_to_ns(cfg_.drive_fault_at_s)) {
+    drive_fault_raised_ = true;
+    ++stats_.drive_faults;
+    const std::size_t j = cfg_.drive_fault_joint;
+    if (cfg_.protocol == hal::MotorProtocol::mit) {
+      mit_[j].set_error_code(static_cast<std::uint8_t>(cfg_.drive_fault_code));
+    } else {
+      odrive_[j].raise_error(cfg_.drive_fault_code);  // seen by the host with the axis' next heartbeat
+    }
+  }
 }
 
 void CanPlant::service(std::int64_t now_ns) noexcept {
@@ -335,12 +359,12 @@ std::string CanPlant::summary() const {
                 "\nframes_ignored=%" PRIu64 "\nframes_out=%" PRIu64 "\nsend_failures=%" PRIu64
                 "\ncommands=%" PRIu64 "\nreplies=%" PRIu64 "\nheartbeats=%" PRIu64 "\nround_overruns=%" PRIu64
                 "\nfault_dropped=%" PRIu64 "\nfault_delayed=%" PRIu64 "\nfault_suppressed=%" PRIu64
-                "\nfault_error_frames=%" PRIu64 "\nwatchdog_expiries=%" PRIu64 "\ndelay_queue_full=%" PRIu64
+                "\nfault_error_frames=%" PRIu64 "\nfault_drive_faults=%" PRIu64 "\nwatchdog_expiries=%" PRIu64 "\ndelay_queue_full=%" PRIu64
                 "\nq=%.9f,%.9f\nqd=%.9f,%.9f\n",
                 cfg_.protocol == hal::MotorProtocol::mit ? "mit" : "odrive", cfg_.lockstep ? 1 : 0, time_s(),
                 s.rounds, s.frames_in, s.frames_ignored, s.frames_out, s.send_failures, s.commands, s.replies,
                 s.heartbeats, s.round_overruns, s.dropped, s.delayed, s.suppressed, s.error_frames,
-                s.watchdog_expiries, s.delay_queue_full, sim_.q()(0), sim_.q()(1), sim_.qd()(0), sim_.qd()(1));
+                s.drive_faults, s.watchdog_expiries, s.delay_queue_full, sim_.q()(0), sim_.q()(1), sim_.qd()(0), sim_.qd()(1));
   return buf;
 }
 

@@ -42,10 +42,11 @@ int main(int argc, char** argv) {
   std::string summary_path;
   unsigned host_id = 0;
   double t_max = 0.0, rate = 1000.0, duration = 0.0, snr_db = 60.0, stop_after = -1.0, error_at = -1.0,
-         delay_from = 0.0;
+         delay_from = 0.0, drive_fault_at = -1.0;
   bool lockstep = false, no_noise = false, dlc8 = false;
   std::uint64_t seed = 0;
-  std::uint32_t drop_every = 0, watchdog_ms = 25;
+  std::uint32_t drop_every = 0, watchdog_ms = 25, drive_fault_code = 0;
+  std::size_t drive_fault_joint = 0;
   std::int64_t delay_us = 0;
   app.add_option("--bus", bus_spec, "can:IFACE, e.g. can:vcan0")->required();
   app.add_option("--protocol", protocol, "mit (default) or odrive")->check(CLI::IsMember({"mit", "odrive"}));
@@ -69,6 +70,11 @@ int main(int argc, char** argv) {
   app.add_option("--delay-from-s", delay_from, "fault: apply --delay-us from this plant time [s] on (default 0)");
   app.add_option("--stop-after-s", stop_after, "fault: stop sending at this plant time [s]");
   app.add_option("--error-frame-at-s", error_at, "fault: send a bus-off error frame at this plant time [s]");
+  app.add_option("--drive-fault-at-s", drive_fault_at,
+                 "fault: from this plant time [s] the drive of --drive-fault-joint reports --drive-fault-code "
+                 "(MIT: error byte, needs --reply-dlc8; ODrive: axis_error bits, the axis idles)");
+  app.add_option("--drive-fault-joint", drive_fault_joint, "joint of --drive-fault-at-s: 0 or 1 (default 0)");
+  app.add_option("--drive-fault-code", drive_fault_code, "code of --drive-fault-at-s (MIT 1..255; ODrive bits)");
   app.add_option("--watchdog-ms", watchdog_ms, "drive watchdog [ms] (default 25, 0 = off)");
   app.add_option("--summary", summary_path, "also write the exit summary to this file");
   CLI11_PARSE(app, argc, argv);
@@ -108,6 +114,9 @@ int main(int argc, char** argv) {
   cfg.delay_from_s = delay_from;
   cfg.stop_after_s = stop_after;
   cfg.error_frame_at_s = error_at;
+  cfg.drive_fault_at_s = drive_fault_at;
+  cfg.drive_fault_joint = drive_fault_joint;
+  cfg.drive_fault_code = drive_fault_code;
   if (const std::string e = sslbpinn::sim::validate(cfg); !e.empty()) {
     std::fprintf(stderr, "sslbpinn-plant: %s\n", e.c_str());
     return 2;

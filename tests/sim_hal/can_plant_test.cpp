@@ -96,6 +96,21 @@ TEST(CanPlant, ValidateNamesTheBadField) {
   c = {};
   c.motor_ids = {0, 2};
   EXPECT_NE(sim::validate(c).find("motor id 0"), std::string::npos);
+  c = {};
+  c.drive_fault_at_s = 0.5;
+  c.drive_fault_code = 5;
+  EXPECT_EQ(sim::validate(c), "drive fault: MIT drives report error codes only in DLC-8 replies (reply dlc8)");
+  c.mit_reply_dlc8 = true;
+  EXPECT_EQ(sim::validate(c), "");
+  c.drive_fault_code = 0x100;
+  EXPECT_EQ(sim::validate(c), "drive fault code 256: allowed 1..255 (the MIT error byte)");
+  c.drive_fault_code = 5;
+  c.drive_fault_joint = 2;
+  EXPECT_EQ(sim::validate(c), "drive fault joint 2: allowed 0..1");
+  c = {};
+  c.protocol = MotorProtocol::odrive;
+  c.drive_fault_at_s = 0.5;
+  EXPECT_EQ(sim::validate(c), "drive fault code 0: allowed non-zero ODrive axis_error bits");
 }
 
 TEST(CanPlant, LockstepMitRepliesOnceAfterIntegratingTheRound) {
@@ -369,6 +384,63 @@ TEST(CanPlantFaults, StopAfterSilencesThePlantButKeepsIntegrating) {
   EXPECT_EQ(r.missing, 51U);
   // Stale joints keep the last value.
   EXPECT_EQ(r.q[99], r.q[50]);
+}
+
+// Ticks until the driver first reports a drive fault (-1: none in `ticks`), and that fault.
+struct FirstFault {
+  int tick{-1};
+  hal::ActuatorStatus status{};
+};
+FirstFault run_until_drive_fault(Rig& rig, int ticks) {
+  FirstFault f;
+  const std::array<double, 2> tau{0.5, 0.5};
+  for (int k = 0; k < ticks && f.tick < 0; ++k) {
+    (void)rig.driver.command_torque(tau);
+    (void)rig.driver.write();
+    rig.now += 1'000'000;
+    rig.serve();
+    const hal::ActuatorStatus s = rig.driver.read_until(0);
+    if (s.error == hal::ActuatorError::drive_fault) f = {k, s};
+  }
+  return f;
+}
+
+TEST(CanPlantFaults, DriveFaultAtReportsTheMitErrorCodeFromThatRoundOn) {
+  sim::CanPlantConfig pc = plant_config(MotorProtocol::mit, true);
+  pc.mit_reply_dlc8 = true;
+  pc.drive_fault_at_s = 0.01;
+  pc.drive_fault_joint = 1;
+  pc.drive_fault_code = 0x05;
+  Rig rig(MotorProtocol::mit, pc);
+  rig.enable();
+  ASSERT_TRUE(rig.driver.enabled());
+  const FirstFault f = run_until_drive_fault(rig, 50);
+  // Round k ends at plant time k + 1 ms; the fault comes after round 9's replies (10 ms): round 10's carry it.
+  EXPECT_EQ(f.tick, 10);
+  EXPECT_EQ(f.status.what(), "joint 1 (motor id 2): drive reports error code 0x05");
+  EXPECT_EQ(rig.plant.mit(1).error_code(), 0x05);
+  EXPECT_EQ(rig.plant.mit(0).error_code(), 0);
+  EXPECT_EQ(rig.plant.stats().drive_faults, 1U);
+  EXPECT_NE(rig.plant.summary().find("fault_drive_faults=1\n"), std::string::npos);
+}
+
+TEST(CanPlantFaults, DriveFaultAtIdlesTheOdriveAxisAndItsNextHeartbeatSaysSo) {
+  sim::CanPlantConfig pc = plant_config(MotorProtocol::odrive, true);
+  pc.drive_fault_at_s = 0.01;
+  pc.drive_fault_joint = 0;
+  pc.drive_fault_code = hal::odrive::kErrorEstopRequested;
+  Rig rig(MotorProtocol::odrive, pc);
+  rig.enable();
+  ASSERT_TRUE(rig.driver.enabled());
+  const FirstFault f = run_until_drive_fault(rig, 200);
+  // Heartbeats on plant time: with round 0's poll (1 ms), then every 100 ms: the one at 101 ms
+  // (round 100) is the first after the fault at 10 ms.
+  EXPECT_EQ(f.tick, 100);
+  EXPECT_EQ(f.status.what(), "joint 0 (node 1): axis_error 0x02000000, axis state 1 (idle) while running");
+  EXPECT_EQ(rig.plant.odrive(0).axis_state(), hal::odrive::kAxisStateIdle);
+  EXPECT_EQ(rig.plant.odrive(0).torque(), 0.0);
+  EXPECT_EQ(rig.plant.odrive(1).axis_state(), hal::odrive::kAxisStateClosedLoop);
+  EXPECT_EQ(rig.plant.stats().drive_faults, 1U);
 }
 
 TEST(CanPlantFaults, ErrorFrameAtPutsTheHostBusOff) {

@@ -50,6 +50,7 @@ class MitMotorEmulator {
   [[nodiscard]] const MitEmulatorConfig& config() const noexcept { return config_; }
 
   void set_error_code(std::uint8_t code) noexcept { error_code_ = code; }
+  [[nodiscard]] std::uint8_t error_code() const noexcept { return error_code_; }
   void set_temperature_raw(std::uint8_t t) noexcept { temperature_raw_ = t; }
 
  private:

@@ -47,6 +47,12 @@ struct CanPlantConfig {
   double delay_from_s{0.0};      // ... from this plant time on
   double stop_after_s{-1.0};     // send nothing any more from this plant time on
   double error_frame_at_s{-1.0}; // send one bus-off error frame at this plant time
+  // A fault inside the drive of joint drive_fault_joint from this plant time on: an MIT drive
+  // reports drive_fault_code in the error byte of its replies (needs mit_reply_dlc8; 1..255), an
+  // ODrive axis raises it as axis_error bits and drops to idle, as the firmware does.
+  double drive_fault_at_s{-1.0};
+  std::size_t drive_fault_joint{0};
+  std::uint32_t drive_fault_code{0};
   // ODrive lock step only: while no torque command arrived for idle_quiet_ns, heartbeats and
   // estimates go out every idle_period_ns (caller's clock) so the host can enable the axes; a frame
   // that changes an axis' state or error is answered at once with its heartbeat.
@@ -71,6 +77,7 @@ struct CanPlantStats {
   std::uint64_t delayed{0};        // frames held by delay_ns
   std::uint64_t suppressed{0};     // frames not sent after stop_after_s
   std::uint64_t error_frames{0};   // error frames sent
+  std::uint64_t drive_faults{0};   // drive faults raised (drive_fault_at_s)
   std::uint64_t watchdog_expiries{0};
   std::uint64_t delay_queue_full{0};
 };
@@ -139,6 +146,7 @@ class CanPlant {
   std::int64_t last_torque_rx_ns_{std::numeric_limits<std::int64_t>::min() / 2};
   std::int64_t next_idle_ns_{0};
   bool error_frame_sent_{false};
+  bool drive_fault_raised_{false};
   std::uint64_t reply_count_{0};
   std::array<Held, kHeldCapacity> held_{};
   std::size_t held_head_{0}, held_count_{0};
