@@ -18,6 +18,22 @@ hal::Result<std::unique_ptr<CanBackend>> CanBackend::create(hal::CanBus& bus, co
   return std::unique_ptr<CanBackend>(new CanBackend(bus, std::move(d).value(), std::move(ifname)));
 }
 
+hal::ActuatorStatus CanBackend::enable(std::int64_t deadline_ns) noexcept {
+  const hal::ActuatorStatus st = driver_.enable(deadline_ns);
+  if (!st.ok() || fault_.ok()) return st;
+  const hal::BusState bus = bus_->state();
+  if (bus == hal::BusState::error_active) {
+    fault_ = {};
+    return st;
+  }
+  // The drives answered, but the bus has not recovered: the first tick would stop on the old fault.
+  const std::string_view b = hal::to_string(bus);
+  const std::string_view f = fault_.what();
+  return hal::ActuatorStatus::failure(hal::ActuatorError::bus_error, fault_.joint,
+                                      "drives enabled, but the bus is %.*s, not error-active: still latched: %.*s",
+                                      static_cast<int>(b.size()), b.data(), static_cast<int>(f.size()), f.data());
+}
+
 void CanBackend::read(std::int64_t deadline_ns, BackendFeedback& out) noexcept {
   const hal::ActuatorStatus st = driver_.read_until(deadline_ns);
   if (st.error == hal::ActuatorError::drive_fault && fault_.ok()) fault_ = st;
@@ -28,7 +44,7 @@ void CanBackend::read(std::int64_t deadline_ns, BackendFeedback& out) noexcept {
     out.rx_time_ns[j] = f.rx_time_ns;
   }
   out.stale_mask = driver_.stale_mask();
-  out.saturated_mask = 0;
+  out.saturated_mask = driver_.saturated_mask();
   out.bus = bus_->state();
   out.fault = fault_;
 }
@@ -68,6 +84,7 @@ std::vector<std::pair<std::string, std::uint64_t>> CanBackend::counters() const 
   const hal::CanCounters b = bus_->counters();
   return {{"commands_sent", c.commands_sent},     {"replies", c.replies},
           {"missing_replies", c.missing_replies}, {"duplicate_replies", c.duplicate_replies},
+          {"late_replies", c.late_replies},       {"command_not_finite", c.command_not_finite},
           {"wrong_id", c.wrong_id},               {"unknown_motor", c.unknown_motor},
           {"malformed", c.malformed},             {"out_of_range", c.out_of_range},
           {"tx_queue_full", c.tx_queue_full},     {"tx_errors", c.tx_errors},

@@ -419,6 +419,18 @@ TEST_F(MitDriverTest, FullTxQueueIsCountedAndReportedStuckAfterThreeWritesInARow
   EXPECT_EQ(link_.device().pending(), 2U);
 }
 
+TEST_F(MitDriverTest, AnEnableStartsTheCountOfTxDropsInARowAgain) {
+  enable();
+  link_.host().fail_next_sends(6, SendStatus::queue_full);
+  (void)driver_->write();
+  (void)driver_->write();
+  EXPECT_EQ(driver_->write().error, ActuatorError::tx_queue_stuck);
+  enable();  // the queue drained, the drives answer again
+  // One dropped frame after the enable is one drop, not the fourth write of the old run.
+  link_.host().fail_next_sends(1, SendStatus::queue_full);
+  EXPECT_EQ(driver_->write().error, ActuatorError::tx_queue_full);
+}
+
 TEST_F(MitDriverTest, BusOffStopsSendingUntilRestart) {
   enable();
   link_.host().inject_error_frame(make_bus_off_error_frame());

@@ -19,7 +19,10 @@ class CanBackend final : public Backend {
                                                                         std::string ifname);
 
   [[nodiscard]] std::string_view name() const noexcept override { return "can"; }
-  hal::ActuatorStatus enable(std::int64_t deadline_ns) noexcept override { return driver_.enable(deadline_ns); }
+  // The driver's enable sequence. A fault latched before (stuck TX queue, bus-off on write, a drive
+  // fault) is cleared only when the sequence succeeds on a bus that is error-active again; on any
+  // other bus state the enable fails with the bus state and the latched fault.
+  hal::ActuatorStatus enable(std::int64_t deadline_ns) noexcept override;
   hal::ActuatorStatus disable(std::int64_t deadline_ns) noexcept override { return driver_.disable(deadline_ns); }
   void read(std::int64_t deadline_ns, BackendFeedback& out) noexcept override;
   void write(const std::array<double, 2>& tau, double dt) noexcept override;
@@ -35,7 +38,7 @@ class CanBackend final : public Backend {
   hal::CanBus* bus_;
   hal::MotorDriver driver_;
   std::string ifname_;
-  hal::ActuatorStatus fault_{};  // latched tx_queue_stuck / bus_off on write / drive_fault
+  hal::ActuatorStatus fault_{};  // latched tx_queue_stuck / bus_off on write / drive_fault, until enable()
 };
 
 }  // namespace sslbpinn::firmware
