@@ -141,7 +141,7 @@ ActuatorStatus MotorDriver::command_torque(std::span<const double> tau) noexcept
 
 ActuatorStatus MotorDriver::send_one(std::size_t j, const CanFrame& frame) noexcept {
   // Taken before the send: the answer may arrive before send() returns.
-  const std::int64_t now = monotonic_now_ns();
+  const std::int64_t now = bus_->now_ns();
   switch (bus_->send(frame)) {
     case SendStatus::ok:
       ++counters_.commands_sent;
@@ -371,7 +371,7 @@ ActuatorStatus MotorDriver::read_until(std::int64_t deadline_ns) noexcept {
   if (missing != 0) {
     const auto j = static_cast<std::size_t>(std::countr_zero(missing));
     const JointFeedback& fb = feedback_[j];
-    const std::int64_t age_us = fb.rx_time_ns == 0 ? -1 : (monotonic_now_ns() - fb.rx_time_ns) / 1000;
+    const std::int64_t age_us = fb.rx_time_ns == 0 ? -1 : (bus_->now_ns() - fb.rx_time_ns) / 1000;
     return ActuatorStatus::failure(ActuatorError::no_reply, static_cast<int>(j),
                                    "joint %zu (id %" PRIu32 "): no reply before the deadline (%d of %zu "
                                    "missing); last feedback %" PRId64 " us old (-1 = never)",

@@ -27,11 +27,13 @@ namespace {
 
 constexpr std::int64_t kFaultTick = 500;  // every fault starts here
 constexpr std::int64_t kPeriod = 1'000'000;
+constexpr std::int64_t kComputeNs = 50'000;  // from the end of a read to the commands going out
 
 // The loop's backend with a tick counter the taps can read, and the host's sends per tick.
 class CountingBackend final : public fw::Backend {
  public:
-  CountingBackend(fw::CanBackend& inner, rig::RigBus& bus) : inner_(&inner), bus_(&bus) {}
+  CountingBackend(fw::CanBackend& inner, rig::RigBus& bus, rig::VirtualClock& clock)
+      : inner_(&inner), bus_(&bus), clock_(&clock) {}
   [[nodiscard]] std::string_view name() const noexcept override { return inner_->name(); }
   hal::ActuatorStatus enable(std::int64_t d) noexcept override { return inner_->enable(d); }
   hal::ActuatorStatus disable(std::int64_t d) noexcept override { return inner_->disable(d); }
@@ -41,7 +43,10 @@ class CountingBackend final : public fw::Backend {
     if (on_tick) on_tick(tick);
     inner_->read(d, out);
   }
-  void write(const std::array<double, 2>& tau, double dt) noexcept override { inner_->write(tau, dt); }
+  void write(const std::array<double, 2>& tau, double dt) noexcept override {
+    clock_->advance_to(clock_->now_ns() + kComputeNs);
+    inner_->write(tau, dt);
+  }
   std::string flush_tx_queue() override { return inner_->flush_tx_queue(); }
   [[nodiscard]] std::vector<std::pair<std::string, std::uint64_t>> counters() const override {
     return inner_->counters();
@@ -60,6 +65,7 @@ class CountingBackend final : public fw::Backend {
  private:
   fw::CanBackend* inner_;
   rig::RigBus* bus_;
+  rig::VirtualClock* clock_;
 };
 
 struct Rig {
@@ -99,7 +105,7 @@ struct Rig {
     hal::Result<std::unique_ptr<fw::CanBackend>> b = fw::CanBackend::create(bus, cfg, "");
     ASSERT_TRUE(b.ok()) << b.error().message;
     can = std::move(b).value();
-    backend = std::make_unique<CountingBackend>(*can, bus);
+    backend = std::make_unique<CountingBackend>(*can, bus, clock);
     loop = std::make_unique<fw::ControlLoop>(cfg, *backend, clock);
     fw::WeightSet w;
     const fw::WeightCounts n = loop->weight_counts();
@@ -332,7 +338,9 @@ TEST(FaultMatrix, AFloodOfForeignIdsIsCountedAndTolerated) {
   };
   r.run();
   EXPECT_GT(sent, 490U * 32U);
-  EXPECT_EQ(r.backend->counter("wrong_id"), sent);
+  // Every one is counted, but for those still queued when the run ended.
+  EXPECT_LE(sent - r.backend->counter("wrong_id"), 32U);
+  EXPECT_GT(r.backend->counter("wrong_id"), 490U * 32U);
   expect_runs_through(r);
 }
 
@@ -407,6 +415,62 @@ TEST(FaultMatrix, PositionJumpStopsOnTheTickThatReadsIt) {
   r.run();
   // Replies altered from tick 500's read on are read by tick 501.
   expect_stop(r, fw::StopReason::position_jump, kFaultTick + 1, 0, "joint 1: q moved 0.114");
+}
+
+TEST(FaultMatrix, SaturatedReadingStops) {
+  Rig r(hal::MotorProtocol::mit);
+  r.bus.tap = [&r](hal::CanFrame& f, std::int64_t, std::int64_t&) {
+    if (r.backend->tick >= kFaultTick && joint_of(r, f) == 0) f.raw.data[1] = f.raw.data[2] = 0xFF;  // p code 0xFFFF
+    return 1;
+  };
+  r.run();
+  // The end code reads p_max = 12.5 rad: saturation is what is reported, not the position limit.
+  expect_stop(r, fw::StopReason::feedback_saturated, kFaultTick + 1, 0, "joint 0: q = 12.5 rad");
+}
+
+TEST(FaultMatrix, LateRepliesAreNotFreshAndStop) {
+  Rig r(hal::MotorProtocol::mit);
+  // From tick 500 the drives answer 25 us short of a period after each command: the replies creep
+  // later each tick until they arrive after the read's deadline, just before the next command.
+  // Such a reply answers the earlier command: late, not fresh, so the joint is stale each tick.
+  r.bus.tap = [&r](hal::CanFrame&, std::int64_t now, std::int64_t& at) {
+    if (r.backend->tick >= kFaultTick) at = now + kPeriod - 25'000;
+    return 1;
+  };
+  r.run();
+  const std::int64_t last_fresh = r.last_fresh_before(r.stop_tick());
+  EXPECT_GT(last_fresh, kFaultTick);
+  expect_stop(r, fw::StopReason::stale_feedback, last_fresh, 4, "no fresh feedback for 4 ticks (limit 3)");
+  EXPECT_GE(r.backend->counter("late_replies"), 6U);  // both joints, ticks last_fresh + 2 ... the stop
+}
+
+// The tick whose read first saw what the plant injected at plant time t_s (lock step: one round
+// per tick, replies reporting the state after the round).
+std::int64_t tick_of_plant_time(const Rig& r, double t_s) {
+  for (const fw::TickRecord& rec : r.records)
+    if (rec.tick > 0 && static_cast<double>(rec.tick) / r.cfg.loop.rate >= t_s) return rec.tick;
+  return -1;
+}
+
+TEST(FaultMatrix, MitDriveFaultStopsNamingTheJointAndCode) {
+  Rig r(hal::MotorProtocol::mit);
+  r.pc.mit_reply_dlc8 = true;
+  r.pc.drive_fault_at_s = 0.5;
+  r.pc.drive_fault_joint = 1;
+  r.pc.drive_fault_code = 0x05;
+  r.run();
+  expect_stop(r, fw::StopReason::drive_fault, tick_of_plant_time(r, 0.5), 1,
+              "joint 1 (motor id 2): drive reports error code 0x05");
+  EXPECT_EQ(r.loop->supervisor().last_transition().reason, fw::StopReason::drive_fault);
+}
+
+TEST(FaultMatrix, OdriveAxisErrorStopsNamingTheJointAndCode) {
+  Rig r(hal::MotorProtocol::odrive);
+  r.pc.drive_fault_at_s = 0.5;
+  r.pc.drive_fault_joint = 0;
+  r.pc.drive_fault_code = 0x40;
+  r.run();
+  expect_stop(r, fw::StopReason::drive_fault, tick_of_plant_time(r, 0.5), 1, "joint 0 (node 1): axis_error 0x00000040");
 }
 
 // ---- the process -----------------------------------------------------------------------------

@@ -53,6 +53,10 @@ using Tap = std::function<int(hal::CanFrame& frame, std::int64_t now_ns, std::in
 
 class RigBus final : public hal::CanBus {
  public:
+  // A reply reaches the host this long after the drive sent it (a frame at 1 Mbit/s and the
+  // drive's turnaround).
+  static constexpr std::int64_t kLatencyNs = 150'000;
+
   RigBus(sim::VirtualCanLink& link, VirtualClock& clock) : link_(&link), clock_(&clock) {}
 
   // nullptr: the drives are gone (the plant process was killed).
@@ -105,6 +109,7 @@ class RigBus final : public hal::CanBus {
   [[nodiscard]] hal::CanCounters counters() const noexcept override { return link_->host().counters(); }
   [[nodiscard]] hal::BusState state() const noexcept override { return link_->host().state(); }
   [[nodiscard]] bool fd_enabled() const noexcept override { return false; }
+  [[nodiscard]] std::int64_t now_ns() const noexcept override { return clock_->now_ns(); }
 
  private:
   // Services the plant and moves what it sent into the arrivals, through the tap.
@@ -116,7 +121,7 @@ class RigBus final : public hal::CanBus {
       for (std::size_t i = 0; i < n; ++i) arrive(buf[i].frame, now);
   }
   void arrive(hal::CanFrame f, std::int64_t now) {
-    std::int64_t at = now;
+    std::int64_t at = now + kLatencyNs;
     const int copies = tap ? tap(f, now, at) : 1;
     for (int c = 0; c < copies; ++c) {
       hal::ReceivedFrame rx{};

@@ -7,6 +7,7 @@
 #include <string_view>
 
 #include "sslbpinn/hal/can_frame.hpp"
+#include "sslbpinn/hal/clock.hpp"
 
 namespace sslbpinn::hal {
 
@@ -65,6 +66,9 @@ class CanBus {
   [[nodiscard]] virtual BusState state() const noexcept = 0;
   // True when FD frames may be sent (the interface MTU is CANFD_MTU).
   [[nodiscard]] virtual bool fd_enabled() const noexcept = 0;
+  // The time on the clock received frames are stamped with and deadlines are given on
+  // (CLOCK_MONOTONIC; a simulated bus may run on a virtual clock).
+  [[nodiscard]] virtual std::int64_t now_ns() const noexcept { return monotonic_now_ns(); }
 
  protected:
   CanBus() = default;
