@@ -350,7 +350,6 @@ TEST(CanBackendLockstep, MitDriveFaultStopsNamingJointMotorAndCodeThenZeroTorque
   EXPECT_GE(rig.counter("drive_faults"), 1U);
   for (const fw::TickRecord& r : rig.records)
     if (r.tick <= 200) {
-
       ASSERT_EQ(r.state, fw::SupervisorState::running) << r.tick;
     }
 }
@@ -428,10 +427,11 @@ TEST(CanBackendLockstep, MitDriveOneTickBehindIsStaleEveryTickAndStops) {
   EXPECT_EQ(stop->text(), "joint 1: no fresh feedback for 4 ticks (limit 3)");
   for (const fw::TickRecord& r : rig.records) {
     if (r.tick >= 100 && r.tick <= 103) {
-
       EXPECT_EQ(r.stale_mask, 0b10U) << r.tick;
     }
-    if (r.tick < 100) EXPECT_EQ(r.stale_mask, 0U) << r.tick;
+    if (r.tick < 100) {
+      EXPECT_EQ(r.stale_mask, 0U) << r.tick;
+    }
   }
   // Late: the replies to the commands of ticks 99..102, the last read by the disable.
   EXPECT_EQ(rig.counter("late_replies"), 4U);
