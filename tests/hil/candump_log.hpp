@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <fstream>
 #include <istream>
+#include <limits>
 #include <optional>
 #include <span>
 #include <stdexcept>
@@ -101,7 +102,12 @@ inline bool parse_timestamp(std::string_view s, std::int64_t& ns, std::string* e
     f = f * 10 + (c - '0');
   }
   for (std::size_t i = frac.size(); i < 9; ++i) f *= 10;
-  ns = v * 1'000'000'000 + f;
+  // 12 digits of seconds fit in int64 as seconds, not as nanoseconds.
+  constexpr std::int64_t kMaxNs = std::numeric_limits<std::int64_t>::max();
+  constexpr std::int64_t kNsPerS = 1'000'000'000;
+  if (v > kMaxNs / kNsPerS || (v == kMaxNs / kNsPerS && f > kMaxNs % kNsPerS))
+    return fail(error, "timestamp out of range: at most 9223372036.854775807 s");
+  ns = v * kNsPerS + f;
   return true;
 }
 

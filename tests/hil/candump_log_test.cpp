@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -108,6 +109,20 @@ TEST(CandumpLog, RejectsMalformedLines) {
     std::string err;
     EXPECT_FALSE(parse_candump_line(line, &err).has_value()) << line;
     EXPECT_FALSE(err.empty()) << line;
+  }
+}
+
+// Times are int64 nanoseconds: the largest is 9223372036.854775807 s. Beyond it (any 11- or
+// 12-digit second count, as a corrupted log may have) the line is refused, not wrapped around.
+TEST(CandumpLog, TimestampBeyondInt64NanosecondsIsRefused) {
+  const auto last = parse_candump_line("(9223372036.854775807) vcan0 123#00");
+  ASSERT_TRUE(last.has_value());
+  EXPECT_EQ(last->time_ns, INT64_MAX);
+  for (const char* line : {"(9223372036.854775808) vcan0 123#00", "(9223372037) vcan0 123#00",
+                           "(9223372037.000000) vcan0 123#00", "(999999999999.999999999) vcan0 123#00"}) {
+    std::string err;
+    EXPECT_FALSE(parse_candump_line(line, &err).has_value()) << line;
+    EXPECT_NE(err.find("timestamp out of range"), std::string::npos) << line << ": " << err;
   }
 }
 
