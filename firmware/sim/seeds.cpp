@@ -75,6 +75,8 @@ std::vector<std::uint64_t> parse_seeds(std::string_view text) {
 }
 
 std::string format_seeds(const std::vector<std::uint64_t>& seeds) {
+  // A lone "k" would read back as the count k (seeds 0..k-1).
+  if (seeds.size() == 1) return std::to_string(seeds[0]) + "-" + std::to_string(seeds[0]);
   std::string out;
   for (std::size_t i = 0; i < seeds.size();) {
     std::size_t j = i;

@@ -10,7 +10,8 @@ namespace sslbpinn::simapp {
 // Throws std::invalid_argument naming the text and what is allowed. A single seed k is "k-k".
 [[nodiscard]] std::vector<std::uint64_t> parse_seeds(std::string_view text);
 
-// Compact text of a seed list ("0-9", "1,4,7").
+// Compact text of a seed list ("0-9", "1,4,7", one seed k as "k-k") that parse_seeds reads back
+// as the same list.
 [[nodiscard]] std::string format_seeds(const std::vector<std::uint64_t>& seeds);
 
 }  // namespace sslbpinn::simapp

@@ -46,6 +46,14 @@ TEST(Seeds, FormatCompactsRuns) {
   EXPECT_EQ(format_seeds({0, 3, 7, 8, 9}), "0,3,7-9");
 }
 
+// "5" would be the count 5, i.e. seeds 0..4: a single seed is written as a range.
+TEST(Seeds, FormatReadsBackAsTheSameList) {
+  EXPECT_EQ(format_seeds({5}), "5-5");
+  EXPECT_EQ(format_seeds({0}), "0-0");
+  for (const Seeds& s : {Seeds{5}, Seeds{0}, Seeds{0, 1, 2, 3}, Seeds{9, 2}, Seeds{4, 5, 1}, Seeds{7, 8}})
+    EXPECT_EQ(parse_seeds(format_seeds(s)), s) << format_seeds(s);
+}
+
 TEST(Metrics, RmsOfHandComputableNorms) {
   RmsAccumulator acc;
   RmsValues a{}, b{};
