@@ -67,8 +67,11 @@ std::string read_text_file(const std::filesystem::path& file) {
 }
 
 RuntimeConfig parse_config(std::string_view text, const std::string& source, const RuntimeConfig& base) {
-  const toml::table root = detail::parse_document(text, source);
+  return detail::parse_config_tables(detail::parse_document(text, source), source, base);
+}
 
+RuntimeConfig detail::parse_config_tables(const toml::table& root, const std::string& source,
+                                          const RuntimeConfig& base) {
   static const char* const kTables[] = {"gains", "projection", "options", "plant", "simulation"};
   for (auto&& [k, v] : root) {
     bool known = false;

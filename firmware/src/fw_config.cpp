@@ -2,7 +2,6 @@
 #include "sslbpinn/firmware/fw_config.hpp"
 
 #include <cmath>
-#include <sstream>
 
 #include <toml++/toml.h>
 
@@ -107,9 +106,9 @@ FwConfig parse_fw_config(std::string_view text, const std::string& source) {
   }
 
   FwConfig c;
-  std::ostringstream controller_text;
-  controller_text << controller;
-  c.runtime = parse_config(controller_text.str(), source, c.runtime);
+  // The tables themselves, not their text: printing them back through toml++ 3.3's formatter
+  // casts log10 of a float below 0.1 in an array (qd0 = [0.0, 0.05]) to size_t, which is undefined.
+  c.runtime = detail::parse_config_tables(controller, source, c.runtime);
 
   {
     LoopConfig& l = c.loop;

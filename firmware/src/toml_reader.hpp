@@ -12,6 +12,7 @@
 #include <toml++/toml.h>
 
 #include "sslbpinn/firmware/config_error.hpp"
+#include "sslbpinn/firmware/controller_toml.hpp"
 
 namespace sslbpinn::firmware::detail {
 
@@ -42,6 +43,10 @@ inline toml::table parse_document(std::string_view text, const std::string& sour
     throw ConfigError(source, "", where.str(), "TOML 1.0 (https://toml.io)");
   }
 }
+
+// parse_config on a parsed document: sslbpinn-fw hands over its controller tables this way.
+[[nodiscard]] RuntimeConfig parse_config_tables(const toml::table& root, const std::string& source,
+                                                const RuntimeConfig& base);
 
 inline std::string join(const std::vector<std::string>& names) {
   std::string out;

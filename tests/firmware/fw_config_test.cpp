@@ -54,6 +54,22 @@ TEST(FwConfig, ControllerTablesUseTheSimParser) {
   EXPECT_EQ(refused("[simulation]\nrate = 500.0\n").key(), "simulation.rate");
 }
 
+// The controller tables reach the sim parser as tables, not printed and read again: small floats
+// in arrays (which toml++ 3.3's printer mishandles) and the error's file name come through as given.
+TEST(FwConfig, ControllerTablesReachTheSimParserUnchanged) {
+  const fw::FwConfig c =
+      fw::parse_fw_config("[simulation]\nq0 = [1e-300, -0.05]\nqd0 = [0.0, 0.05]\n[gains]\nxi = [0.01, 3]\n", "x.toml");
+  EXPECT_EQ(c.runtime.simulation.q0[0], 1e-300);
+  EXPECT_EQ(c.runtime.simulation.q0[1], -0.05);
+  EXPECT_EQ(c.runtime.simulation.qd0[1], 0.05);
+  EXPECT_EQ(c.runtime.controller.gains.xi[0], 0.01);
+  EXPECT_EQ(c.runtime.controller.gains.xi[1], 3.0);
+  const fw::ConfigError e = refused("[simulation]\nqd0 = [0.0, nan]\n");
+  EXPECT_EQ(e.file(), "bad.toml");
+  EXPECT_EQ(e.key(), "simulation.qd0");
+  EXPECT_EQ(e.value(), "nan");
+}
+
 TEST(FwConfig, BadValuesNameKeyValueAndRange) {
   struct Case {
     std::string text, key, value, allowed_part;
