@@ -21,6 +21,10 @@ endif()
 find_package(nlohmann_json REQUIRED)
 include(GoogleTest)
 
+# The executables of the tests labelled threads (they run more than one thread): what the tsan
+# preset builds.
+add_custom_target(threaded_tests)
+
 # sslbpinn_add_test(<name> SOURCES ... [LIBS ...] [LABELS ...] [TIMEOUT s])
 # One GoogleTest executable; each TEST becomes its own ctest entry with the given labels
 # (default "unit").
@@ -37,8 +41,18 @@ function(sslbpinn_add_test name)
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     SSLBPINN_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
-  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
-                       DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} PROPERTIES TIMEOUT ${T_TIMEOUT} DISCOVERY_TIMEOUT 60)
+  # The labels are set by a script ctest reads after the discovered list: CMake 3.25 splits a
+  # list-valued property given to gtest_discover_tests (LABELS "unit;threads") into two words.
+  file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake @ONLY CONTENT [[
+if(DEFINED @name@_TESTS)
+  set_tests_properties(${@name@_TESTS} PROPERTIES LABELS "@T_LABELS@")
+endif()
+]])
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+  if("threads" IN_LIST T_LABELS)
+    add_dependencies(threaded_tests ${name})
+  endif()
 endfunction()
 
 if(SSLBPINN_BUILD_TESTS)

@@ -11,7 +11,10 @@
 
 #include <atomic>
 #include <cstdlib>
+#include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <string>
 #include <new>
 
 #include "sslbpinn/firmware/sim_backend.hpp"
@@ -144,6 +147,44 @@ TEST(ControlLoop, TickAllocatesNothing) {
   EXPECT_TRUE(loop->stop_pending());
   loop->finish_safe_stop();
   EXPECT_EQ(loop->supervisor().state(), fw::SupervisorState::safe_stop);
+}
+
+// sslbpinn-fw's two threads: the loop ticks while the telemetry thread drains the rings, writes
+// the CSV and reads the statistics for its status line. Every tick reaches the CSV, the stop's
+// transition arrives. Deadlines are given, nothing sleeps: the tsan preset runs it for the
+// accesses across the two threads.
+TEST(ControlLoop, TelemetryThreadDrainsWhileTheLoopTicks) {
+  fw::FwConfig cfg = sim_config(1000.0, 0.0);
+  const auto csv = std::filesystem::temp_directory_path() / "sslbpinn_fw_telemetry_thread_test.csv";
+  cfg.telemetry.csv = csv.string();
+  cfg.telemetry.status = true;
+  fw::SimBackend backend(cfg);
+  sslbpinn::hal::MonotonicClock clock;
+  auto loop = std::make_unique<fw::ControlLoop>(cfg, backend, clock);
+  loop->set_weights(uniform_weights(loop->weight_counts(), 0.5));
+  std::FILE* log = std::tmpfile();
+  ASSERT_NE(log, nullptr);
+  fw::TelemetryWriter writer(cfg, *loop, log);
+  ASSERT_TRUE(loop->enable());
+  writer.start();
+  constexpr std::uint64_t kTicks = 4000;  // fewer than the tick ring holds: none dropped, however slow the writer
+  std::int64_t deadline = clock.now_ns();
+  for (std::uint64_t i = 0; i < kTicks; ++i, deadline += loop->period_ns()) loop->tick(deadline, deadline, 1, false);
+  loop->tick(deadline, deadline, 1, true);  // SIGTERM
+  loop->finish_safe_stop();
+  writer.stop();
+  std::fclose(log);
+
+  EXPECT_EQ(loop->ticks().dropped(), 0u);
+  EXPECT_EQ(writer.rows_written(), kTicks + 1);
+  std::ifstream in(csv);
+  std::uint64_t lines = 0;
+  for (std::string line; std::getline(in, line);) ++lines;
+  std::filesystem::remove(csv);
+  EXPECT_EQ(lines, writer.rows_written() + 1);  // the header, then one row per record
+  ASSERT_FALSE(writer.transitions().empty());
+  EXPECT_EQ(writer.transitions().back().to, fw::SupervisorState::safe_stop);
+  EXPECT_EQ(writer.transitions().back().reason, fw::StopReason::signal);
 }
 
 TEST(ControlLoop, WeightsSavedAtShutdownReload) {
