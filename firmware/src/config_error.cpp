@@ -20,7 +20,21 @@ std::string message(const std::string& file, const std::string& key, const std::
 
 }  // namespace
 
+std::string shorten_echo(std::string text) {
+  if (text.size() <= kMaxEcho) return text;
+  std::size_t cut = kEchoKept;
+  // Not inside a UTF-8 sequence: back up over continuation bytes.
+  while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;
+  const std::size_t n = text.size();
+  text.resize(cut);
+  return text + "... (" + std::to_string(n) + " bytes)";
+}
+
 ConfigError::ConfigError(std::string file, std::string key, std::string value, std::string allowed)
+    : ConfigError(Shortened{}, shorten_echo(std::move(file)), shorten_echo(std::move(key)),
+                  shorten_echo(std::move(value)), std::move(allowed)) {}
+
+ConfigError::ConfigError(Shortened, std::string file, std::string key, std::string value, std::string allowed)
     : std::runtime_error(message(file, key, value, allowed)),
       file_(std::move(file)),
       key_(std::move(key)),

@@ -1,8 +1,15 @@
 // Parses the [gains], [projection], [options], [plant] and [simulation] tables (see the header).
 #include "sslbpinn/firmware/controller_toml.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
 #include <cmath>
-#include <fstream>
+#include <cstdint>
+#include <cstring>
 #include <sstream>
 #include <utility>
 #include <vector>
@@ -51,19 +58,40 @@ std::string_view to_string(core::RegressorNorm v) noexcept {
   return v == core::RegressorNorm::induced_2 ? "induced_2" : "frobenius";
 }
 
-std::string read_text_file(const std::filesystem::path& file) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(file, ec))
-    throw ConfigError(file.string(), "", "is a directory", "a readable file");
-  std::ifstream in(file, std::ios::binary);
-  if (!in) {
-    const std::string why = std::filesystem::exists(file, ec) ? "cannot be opened (permission?)" : "does not exist";
-    throw ConfigError(file.string(), "", why, "a readable file");
+std::string read_text_file(const std::filesystem::path& file, std::size_t max_bytes) {
+  const auto refuse = [&](const std::string& why) { throw ConfigError(file.string(), "", why, "a readable file"); };
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0) {
+    if (errno == ENOENT) refuse("does not exist");
+    refuse(std::string("cannot be opened (") + std::strerror(errno) + ")");
   }
-  std::ostringstream s;
-  s << in.rdbuf();
-  if (in.bad()) throw ConfigError(file.string(), "", "read error", "a readable file");
-  return s.str();
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  const std::string limit = std::to_string(max_bytes) + " bytes";
+  const auto too_big = [&] {
+    throw ConfigError(file.string(), "", "holds more than " + limit, "a file of at most " + limit);
+  };
+  struct stat st {};
+  if (::fstat(fd, &st) == 0) {
+    if (S_ISDIR(st.st_mode)) refuse("is a directory");
+    if (S_ISREG(st.st_mode) && static_cast<std::uintmax_t>(st.st_size) > max_bytes) too_big();
+  }
+  // Devices and FIFOs have no size: read up to one byte past the limit.
+  std::string text;
+  char buf[64 * 1024];
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, std::min(sizeof buf, max_bytes + 1 - text.size()));
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      refuse(std::string("read error (") + std::strerror(errno) + ")");
+    }
+    if (n == 0) break;
+    text.append(buf, static_cast<std::size_t>(n));
+    if (text.size() > max_bytes) too_big();
+  }
+  return text;
 }
 
 RuntimeConfig parse_config(std::string_view text, const std::string& source, const RuntimeConfig& base) {

@@ -22,8 +22,12 @@ inline std::string node_text(const toml::node& n) {
   if (const auto* f = n.as_floating_point()) return format_double(f->get());
   if (const auto* i = n.as_integer()) return std::to_string(i->get());
   if (const auto* a = n.as_array()) {
+    // Only the start of a long array, within what ConfigError shows (kMaxEcho bytes).
     std::string out = "[";
-    for (const toml::node& e : *a) out += (out.size() > 1 ? ", " : "") + node_text(e);
+    for (const toml::node& e : *a) {
+      if (out.size() > kMaxEcho / 2) return out + ", ... (" + std::to_string(a->size()) + " values)]";
+      out += (out.size() > 1 ? ", " : "") + node_text(e);
+    }
     return out + "]";
   }
   if (n.is_table()) return "a table";

@@ -133,7 +133,7 @@ WeightSet parse_weights(std::string_view text, const std::string& source, const 
 }
 
 WeightSet read_weights(const std::filesystem::path& file, const WeightCounts& expected) {
-  return parse_weights(read_text_file(file), file.string(), expected);
+  return parse_weights(read_text_file(file, kMaxWeightsFileBytes), file.string(), expected);
 }
 
 }  // namespace sslbpinn::firmware

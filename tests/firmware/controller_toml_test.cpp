@@ -1,9 +1,18 @@
 // The TOML configuration: defaults, overrides, and errors that name the key, value and range.
 #include "sslbpinn/firmware/controller_toml.hpp"
 
+#include <signal.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
+
+#include "temp_dir.hpp"
 
 namespace {
 
@@ -195,6 +204,88 @@ TEST(ControllerToml, ErrorCarriesItsParts) {
     EXPECT_EQ(e.allowed(), "a finite number >= 0");
     EXPECT_STREQ(e.what(), "x.toml: gains.k4 = -0.3; allowed: a finite number >= 0");
   }
+}
+
+TEST(ControllerToml, FilesOverTheLimitAreRefusedWithoutReadingThemWhole) {
+  sslbpinn::test::TempDir dir;
+  const std::string limit = std::to_string(firmware::kMaxConfigFileBytes) + " bytes";
+  EXPECT_EQ(firmware::kMaxConfigFileBytes, 4u << 20);
+  // Exactly at the limit is read; one byte more is not.
+  const auto at = dir.write("at.toml", std::string(1000, '#'));
+  EXPECT_EQ(firmware::read_text_file(at, 1000).size(), 1000u);
+  try {
+    (void)firmware::read_text_file(at, 999);
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    expect_contains(e.what(), {"at.toml", "holds more than 999 bytes", "at most 999 bytes"});
+  }
+  // /dev/zero has no end: refused after limit + 1 bytes (it used to grow without bound).
+  try {
+    (void)firmware::load_config("/dev/zero");
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    expect_contains(e.what(), {"/dev/zero", ("holds more than " + limit).c_str()});
+  }
+  // A FIFO whose writer never stops.
+  const auto fifo = dir / "endless.toml";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  std::thread writer([&] {
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGPIPE);
+    pthread_sigmask(SIG_BLOCK, &set, nullptr);  // the reader leaves first: EPIPE ends the loop
+    std::FILE* f = std::fopen(fifo.c_str(), "w");
+    const std::string line = "# more\n";
+    while (f != nullptr && std::fwrite(line.data(), 1, line.size(), f) == line.size()) {
+    }
+    if (f != nullptr) std::fclose(f);
+  });
+  try {
+    (void)firmware::load_config(fifo);
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    expect_contains(e.what(), {"endless.toml", ("holds more than " + limit).c_str()});
+  }
+  writer.join();
+  // A regular file over the limit is refused by its size.
+  {
+    std::ofstream big(dir / "big.toml");
+    big << std::string(firmware::kMaxConfigFileBytes + 1, '#');
+  }
+  expect_contains([&] {
+    try {
+      (void)firmware::load_config(dir / "big.toml");
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  }(), {"big.toml", "holds more than"});
+}
+
+TEST(ControllerToml, LongValuesAreShortenedInTheMessage) {
+  // A 10 MB string value (inside a 4 MiB-limited file it would be 3 MB; the parser takes text).
+  const std::string huge(10'000'000, 'v');
+  const std::string msg = error_of("[options]\nsign = \"" + huge + "\"\n");
+  EXPECT_LT(msg.size(), 400u) << msg.substr(0, 400);
+  expect_contains(msg, {"bad.toml", "options.sign = \"vvvv", "... (10000002 bytes)", "\"exact\""});
+  // A long key and a long array likewise.
+  const std::string key(5000, 'k');
+  const std::string key_msg = error_of("[gains]\n" + key + " = 1\n");
+  EXPECT_LT(key_msg.size(), 400u);
+  expect_contains(key_msg, {"gains.kkk", "... (5006 bytes)"});
+  std::string values;
+  for (int i = 0; i < 100000; ++i) values += (i ? ", " : "") + std::string("1.5");
+  const std::string arr_msg = error_of("[gains]\nxi = [" + values + "]\n");
+  EXPECT_LT(arr_msg.size(), 300u);
+  expect_contains(arr_msg, {"gains.xi = [1.5, 1.5", "(100000 values)]", "an array of 2 numbers"});
+  // Short values are whole; a cut never splits a UTF-8 character.
+  EXPECT_EQ(firmware::shorten_echo("-0.3"), "-0.3");
+  const std::string euro = firmware::shorten_echo(std::string(118, 'a') + "\xE2\x82\xAC" + std::string(100, 'b'));
+  EXPECT_EQ(euro, std::string(118, 'a') + "... (221 bytes)");
+  EXPECT_EQ(firmware::shorten_echo(std::string(300, 'c')), std::string(120, 'c') + "... (300 bytes)");
+  EXPECT_EQ(firmware::shorten_echo(std::string(200, 'c')), std::string(200, 'c'));
+  const std::string utf8 = firmware::shorten_echo(std::string(119, 'a') + "\xC3\xA9" + std::string(100, 'b'));
+  EXPECT_EQ(utf8, std::string(119, 'a') + "... (221 bytes)");
 }
 
 }  // namespace

@@ -143,4 +143,21 @@ TEST(WeightsFile, UnreadableFileIsNamed) {
   }
 }
 
+TEST(WeightsFile, FilesOverTheLimitAreRefused) {
+  // The limit leaves room for networks far larger than today's (about 11 KB for 493 values).
+  EXPECT_EQ(firmware::kMaxWeightsFileBytes, 16u << 20);
+  sslbpinn::test::TempDir dir;
+  const auto file = dir / "w.toml";
+  firmware::write_weights(file, WeightSet{std::vector<double>(165, 0.1), std::vector<double>(179, 0.2),
+                                          std::vector<double>(149, 0.3), {}});
+  EXPECT_LT(std::filesystem::file_size(file), 20'000u);
+  EXPECT_NO_THROW((void)firmware::read_weights(file, kCounts));
+  try {
+    (void)firmware::read_weights("/dev/zero", kCounts);
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    expect_contains(e.what(), {"/dev/zero", "holds more than 16777216 bytes"});
+  }
+}
+
 }  // namespace

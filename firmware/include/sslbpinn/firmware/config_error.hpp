@@ -1,14 +1,22 @@
 // The one error type of configuration and weight files: which file, which key, what value, what is allowed.
 #pragma once
 
+#include <cstddef>
 #include <stdexcept>
 #include <string>
 
 namespace sslbpinn::firmware {
 
+// Echoed text (file, key, value) longer than kMaxEcho bytes is cut to its first kEchoKept bytes
+// plus "... (N bytes)": a 10 MB value in a file must not come back whole in the message.
+inline constexpr std::size_t kMaxEcho = 200;
+inline constexpr std::size_t kEchoKept = 120;
+[[nodiscard]] std::string shorten_echo(std::string text);
+
 class ConfigError : public std::runtime_error {
  public:
-  // key may be empty (an unreadable file, a syntax error); value is the offending text.
+  // key may be empty (an unreadable file, a syntax error); value is the offending text. file, key
+  // and value are shortened with shorten_echo.
   ConfigError(std::string file, std::string key, std::string value, std::string allowed);
 
   [[nodiscard]] const std::string& file() const noexcept { return file_; }
@@ -17,6 +25,8 @@ class ConfigError : public std::runtime_error {
   [[nodiscard]] const std::string& allowed() const noexcept { return allowed_; }
 
  private:
+  struct Shortened {};
+  ConfigError(Shortened, std::string file, std::string key, std::string value, std::string allowed);
   std::string file_, key_, value_, allowed_;
 };
 

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <filesystem>
 #include <string>
 #include <string_view>
@@ -56,8 +57,12 @@ struct RuntimeConfig {
 // Throws ConfigError for the first invalid value (core::validate, then plant and simulation).
 void validate(const RuntimeConfig& config, const std::string& source);
 
-// Reads a whole file; throws ConfigError naming it when it cannot be read.
-[[nodiscard]] std::string read_text_file(const std::filesystem::path& file);
+// The largest configuration file read (the shipped ones are a few KB).
+inline constexpr std::size_t kMaxConfigFileBytes = std::size_t{4} << 20;
+
+// Reads a whole file; throws ConfigError naming it when it cannot be read or holds more than
+// max_bytes. Reads at most max_bytes + 1 bytes, so /dev/zero or an endless FIFO is refused quickly.
+[[nodiscard]] std::string read_text_file(const std::filesystem::path& file, std::size_t max_bytes = kMaxConfigFileBytes);
 
 // Names of the option values, as written in the TOML file.
 [[nodiscard]] std::string_view to_string(core::Method m) noexcept;

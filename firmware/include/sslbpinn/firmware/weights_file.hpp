@@ -24,12 +24,17 @@ struct WeightCounts {
   std::size_t M = 0, C = 0, F = 0, G = 0;
 };
 
+// The largest weights file read: networks of a few thousand parameters take about 25 bytes each
+// (100 KB); far more is not a weights file (or is /dev/zero).
+inline constexpr std::size_t kMaxWeightsFileBytes = std::size_t{16} << 20;
+
 // The file's text; `comment` lines (without '#') go on top, e.g. where the weights came from.
 [[nodiscard]] std::string format_weights(const WeightSet& w, std::string_view comment = {});
 void write_weights(const std::filesystem::path& file, const WeightSet& w, std::string_view comment = {});
 
 // Throws ConfigError naming the file, the key (weights.M, ...) and the expected count.
 [[nodiscard]] WeightSet parse_weights(std::string_view text, const std::string& source, const WeightCounts& expected);
+// Refuses files over kMaxWeightsFileBytes.
 [[nodiscard]] WeightSet read_weights(const std::filesystem::path& file, const WeightCounts& expected);
 
 }  // namespace sslbpinn::firmware
