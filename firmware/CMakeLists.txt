@@ -1,11 +1,13 @@
-# firmware: the runtime layer. Configuration and weight files (sslbpinn_config), the simulation
+# firmware: the runtime layer. Configuration, weight and output files (sslbpinn_config), the simulation
 # program sslbpinn-sim and the real-time runtime sslbpinn-fw (sslbpinn_fw + fw/main.cpp).
 find_package(nlohmann_json REQUIRED)
 
 add_library(sslbpinn_config STATIC
   src/config_error.cpp
   src/controller_toml.cpp
-  src/weights_file.cpp)
+  src/weights_file.cpp
+  src/output_file.cpp
+  src/process_lock.cpp)
 add_library(sslbpinn::config ALIAS sslbpinn_config)
 target_include_directories(sslbpinn_config PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)

@@ -3,12 +3,12 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <sstream>
 
 #include <toml++/toml.h>
 
 #include "sslbpinn/firmware/controller_toml.hpp"
+#include "sslbpinn/firmware/output_file.hpp"
 #include "toml_reader.hpp"
 
 namespace sslbpinn::firmware {
@@ -100,11 +100,7 @@ std::string format_weights(const WeightSet& w, std::string_view comment) {
 }
 
 void write_weights(const std::filesystem::path& file, const WeightSet& w, std::string_view comment) {
-  std::ofstream out(file, std::ios::binary | std::ios::trunc);
-  if (!out) throw ConfigError(file.string(), "", "cannot be opened for writing", "a writable path");
-  out << format_weights(w, comment);
-  out.flush();
-  if (!out) throw ConfigError(file.string(), "", "write failed", "a writable path");
+  write_file_atomically(file, format_weights(w, comment));
 }
 
 WeightSet parse_weights(std::string_view text, const std::string& source, const WeightCounts& expected) {

@@ -1,6 +1,8 @@
-# firmware unit tests: configuration and weight files, and the sslbpinn-sim pieces.
+# firmware unit tests: configuration, weight and output files, and the sslbpinn-sim pieces.
 sslbpinn_add_test(controller_toml_test SOURCES controller_toml_test.cpp LIBS sslbpinn_config)
 sslbpinn_add_test(weights_file_test SOURCES weights_file_test.cpp LIBS sslbpinn_config)
+sslbpinn_add_test(output_file_test SOURCES output_file_test.cpp LIBS sslbpinn_config)
+sslbpinn_add_test(process_lock_test SOURCES process_lock_test.cpp LIBS sslbpinn_config)
 sslbpinn_add_test(sim_metrics_test SOURCES sim_metrics_test.cpp LIBS sslbpinn_simapp)
 sslbpinn_add_test(sim_experiment_test SOURCES sim_experiment_test.cpp LIBS sslbpinn_simapp)
 sslbpinn_add_test(sim_cli_test SOURCES sim_cli_test.cpp LIBS sslbpinn_simapp)

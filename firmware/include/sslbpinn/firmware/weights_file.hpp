@@ -30,6 +30,7 @@ inline constexpr std::size_t kMaxWeightsFileBytes = std::size_t{16} << 20;
 
 // The file's text; `comment` lines (without '#') go on top, e.g. where the weights came from.
 [[nodiscard]] std::string format_weights(const WeightSet& w, std::string_view comment = {});
+// Replaces `file` atomically (output_file.hpp): a failed write leaves the previous file intact.
 void write_weights(const std::filesystem::path& file, const WeightSet& w, std::string_view comment = {});
 
 // Throws ConfigError naming the file, the key (weights.M, ...) and the expected count.
