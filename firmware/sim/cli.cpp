@@ -18,12 +18,15 @@
 #include <ostream>
 #include <stdexcept>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "experiment.hpp"
 #include "report.hpp"
 #include "seeds.hpp"
+#include "sslbpinn/firmware/output_file.hpp"
 
 extern char** environ;
 
@@ -58,12 +61,23 @@ std::string env_or(const char* name, const char* fallback) {
   return (v != nullptr && *v != '\0') ? v : fallback;
 }
 
-void require_parent_dir(const fs::path& file, const char* flag) {
-  const fs::path parent = file.parent_path();
+// Checks and locks the file of every run (run_path) before the first run starts.
+void claim_run_outputs(const std::string& base, const char* flag, const char* extension,
+                       const std::vector<std::pair<core::Method, std::uint64_t>>& runs,
+                       std::vector<firmware::OutputClaim>& claims) {
+  if (base.empty()) return;
+  const bool single = runs.size() == 1;
   std::error_code ec;
-  if (!parent.empty() && !fs::is_directory(parent, ec))
-    throw BadInput(std::string(flag) + " " + file.string() + ": directory " + parent.string() +
-                   " does not exist; allowed: a file in an existing directory");
+  const fs::file_status st = fs::status(base, ec);
+  // /dev/full and the like: one run gets a clear refusal from the claim; several runs would
+  // otherwise make files such as /dev/full_sslbpinn_seed0.
+  if (!single && fs::exists(st) && !fs::is_regular_file(st) && !fs::is_directory(st))
+    throw BadInput(std::string(flag) + " " + base + ": not a regular file; allowed with several runs: a directory (" +
+                   "DIR/, files <method>_seed<k>" + extension + " in it) or a file name FILE" + extension +
+                   " (files FILE_<method>_seed<k>" + extension + " beside it)");
+  for (const auto& [method, seed] : runs)
+    claims.push_back(firmware::OutputClaim::claim(run_path(base, method, seed, single, extension), flag,
+                                                  "command line", firmware::OutputKind::replaced));
 }
 
 double checked(const char* flag, double v, bool positive, double max = 1e300) {
@@ -100,8 +114,8 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
   app.add_option("--config", config_file, "TOML file: [gains] [projection] [options] [plant] [simulation]");
   app.add_option("--weights-in", weights_in, "initial weights (TOML [weights]); the seed then drives only noise");
   app.add_option("--weights-out", weights_out,
-                 "final weights (TOML); several runs: <stem>_<method>_seed<k><ext>");
-  app.add_option("--csv", csv, "per-tick trace; several runs: <stem>_<method>_seed<k><ext>");
+                 "final weights (TOML); several runs: <stem>_<method>_seed<k><ext>; DIR/: DIR/<method>_seed<k>.toml");
+  app.add_option("--csv", csv, "per-tick trace; several runs: <stem>_<method>_seed<k><ext>; DIR/: DIR/<method>_seed<k>.csv");
   app.add_option("--summary-json", summary_json, "metrics per method and seed, across-seed statistics");
   app.add_option("--preset", preset,
                  "model: the plant as stated (default); paper-levels: no Coulomb friction (fs1 = fs2 = 0) and "
@@ -119,7 +133,9 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
       "run starts from the file and the seed drives only the noise.\n"
       "--csv columns: t, q1, q2, qd1, qd2, q_d1, q_d2, e1, e2, r1, r2, tau1, tau2, theta_M, theta_C, theta_F,\n"
       "then e, tau, ftilde, ftilde_avg, ftilde_des, M, C, F (norms), Etilde, skew (signed); the summary's\n"
-      "rms_<name> is the RMS of column <name>. One run: exactly FILE; several: <stem>_<method>_seed<k><ext>.\n"
+      "rms_<name> is the RMS of column <name>. One run: exactly FILE; several: <stem>_<method>_seed<k><ext>;\n"
+      "a directory (DIR/): DIR/<method>_seed<k>.csv (.toml). Outputs are checked and locked before the first\n"
+      "run and replaced atomically (temporary file, fsync, rename); devices and FIFOs are refused.\n"
       "Exit codes: 0 success, 1 a run or an output failed, 2 bad input.");
 
   std::vector<const char*> argv;
@@ -135,6 +151,7 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
   }
 
   Summary summary;
+  std::vector<firmware::OutputClaim> claims;  // every output file, locked until the program ends
   std::optional<firmware::WeightSet> initial;
   fs::path python, script;
   try {
@@ -161,9 +178,14 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
     if (!weights_in.empty())
       initial = firmware::read_weights(weights_in, weight_counts(cfg.controller.gravity_net));
 
-    if (!weights_out.empty()) require_parent_dir(weights_out, "--weights-out");
-    if (!csv.empty()) require_parent_dir(csv, "--csv");
-    if (!summary_json.empty()) require_parent_dir(summary_json, "--summary-json");
+    std::vector<std::pair<core::Method, std::uint64_t>> runs;
+    for (std::uint64_t s : summary.seeds)
+      for (core::Method m : summary.methods) runs.emplace_back(m, s);
+    claim_run_outputs(weights_out, "--weights-out", ".toml", runs, claims);
+    claim_run_outputs(csv, "--csv", ".csv", runs, claims);
+    if (!summary_json.empty())
+      claims.push_back(firmware::OutputClaim::claim(summary_json, "--summary-json", "command line",
+                                                    firmware::OutputKind::replaced));
     if (!plots_dir.empty()) {
       python = env_or("SSLBPINN_PYTHON", "/usr/bin/python3");
       script = env_or("SSLBPINN_PLOT_SCRIPT", SSLBPINN_PLOT_SCRIPT);
@@ -194,6 +216,9 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
   } catch (const BadInput& e) {
     err << "sslbpinn-sim: " << e.what() << "\n";
     return kExitBadInput;
+  } catch (const firmware::LockBusy& e) {
+    err << "sslbpinn-sim: " << e.what() << "\n";
+    return kExitRunFailed;
   }
   summary.preset = preset;
   summary.config_file = config_file;
@@ -238,11 +263,11 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
         req.plot_block_ticks = plots_dir.empty() ? 0 : plot_block;
         RunResult r = run_experiment(summary.config, req);
         if (!csv.empty())
-          write_trace_csv(run_path(csv, r.method, r.seed, single), r, summary.config.controller.gravity_net);
+          write_trace_csv(run_path(csv, r.method, r.seed, single, ".csv"), r, summary.config.controller.gravity_net);
         r.trace = {};
         r.trace.shrink_to_fit();
         if (!weights_out.empty())
-          firmware::write_weights(run_path(weights_out, r.method, r.seed, single), r.final_weights,
+          firmware::write_weights(run_path(weights_out, r.method, r.seed, single, ".toml"), r.final_weights,
                                   provenance_base + ", method " + std::string(firmware::to_string(r.method)) +
                                       ", seed " + std::to_string(r.seed) +
                                       (weights_in.empty() ? "" : ", initial weights " + weights_in));

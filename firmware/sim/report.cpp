@@ -3,7 +3,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <map>
 #include <optional>
 #include <ostream>
@@ -11,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "seeds.hpp"
+#include "sslbpinn/firmware/output_file.hpp"
 
 namespace sslbpinn::simapp {
 namespace {
@@ -19,16 +19,8 @@ using nlohmann::json;
 
 std::string method_name(core::Method m) { return std::string(firmware::to_string(m)); }
 
-std::ofstream open_out(const std::filesystem::path& file) {
-  std::ofstream out(file, std::ios::binary | std::ios::trunc);
-  if (!out) throw firmware::ConfigError(file.string(), "", "cannot be opened for writing", "a writable path");
-  return out;
-}
-
-void finish(std::ofstream& out, const std::filesystem::path& file) {
-  out.flush();
-  if (!out) throw firmware::ConfigError(file.string(), "", "write failed", "a writable path");
-}
+// Outputs are written whole and renamed into place: a failed write leaves the previous file.
+using firmware::AtomicFile;
 
 // The paper's Table 1 and text (Section 5), for our rows; nullopt where it gives none.
 struct PaperRow {
@@ -199,11 +191,18 @@ std::string pad(const std::string& s, std::size_t w) { return s.size() >= w ? s 
 
 }  // namespace
 
+bool names_directory(const std::filesystem::path& base) {
+  std::error_code ec;
+  return !base.empty() && (!base.has_filename() || std::filesystem::is_directory(base, ec));
+}
+
 std::filesystem::path run_path(const std::filesystem::path& base, core::Method method, std::uint64_t seed,
-                               bool single_run) {
+                               bool single_run, std::string_view extension_in_directory) {
+  const std::string run = method_name(method) + "_seed" + std::to_string(seed);
+  if (names_directory(base)) return base / (run + std::string(extension_in_directory));
   if (single_run) return base;
   std::filesystem::path out = base.parent_path();
-  out /= base.stem().string() + "_" + method_name(method) + "_seed" + std::to_string(seed) + base.extension().string();
+  out /= base.stem().string() + "_" + run + base.extension().string();
   return out;
 }
 
@@ -216,11 +215,10 @@ std::vector<std::string> trace_columns(bool gravity_net) {
 }
 
 void write_trace_csv(const std::filesystem::path& file, const RunResult& run, bool gravity_net) {
-  std::ofstream out = open_out(file);
-  const std::vector<std::string> cols = trace_columns(gravity_net);
-  for (std::size_t i = 0; i < cols.size(); ++i) out << (i ? "," : "") << cols[i];
-  out << '\n';
+  AtomicFile out(file);
   std::string line;
+  for (const std::string& c : trace_columns(gravity_net)) line += (line.empty() ? "" : ",") + c;
+  out.write(line + '\n');
   char buf[32];
   const auto put = [&](double v) {
     std::snprintf(buf, sizeof buf, "%.9g,", v);
@@ -240,33 +238,33 @@ void write_trace_csv(const std::filesystem::path& file, const RunResult& run, bo
       put(id == Rms::Etilde ? r.Etilde : id == Rms::skew ? r.skew : r.norms[i]);
     }
     line.back() = '\n';
-    out << line;
+    out.write(line);
   }
-  finish(out, file);
+  out.commit();
 }
 
 void write_plot_csv(const std::filesystem::path& file, const std::vector<RunResult>& runs) {
-  std::ofstream out = open_out(file);
-  out << "method,seed,t";
-  for (const RmsInfo& i : kRmsInfo) out << ',' << i.name;
-  out << ",theta_M,theta_C,theta_F,theta_G\n";
+  AtomicFile out(file);
+  std::string line = "method,seed,t";
+  for (const RmsInfo& i : kRmsInfo) line += ',' + std::string(i.name);
+  out.write(line + ",theta_M,theta_C,theta_F,theta_G\n");
   char buf[32];
   for (const RunResult& r : runs)
     for (const PlotRow& p : r.plot) {
-      out << method_name(r.method) << ',' << r.seed;
+      line = method_name(r.method) + ',' + std::to_string(r.seed);
       std::snprintf(buf, sizeof buf, ",%.6g", p.t);
-      out << buf;
+      line += buf;
       for (double v : p.norms) {
         std::snprintf(buf, sizeof buf, ",%.6g", v);
-        out << buf;
+        line += buf;
       }
       for (double v : p.theta) {
         std::snprintf(buf, sizeof buf, ",%.6g", v);
-        out << buf;
+        line += buf;
       }
-      out << '\n';
+      out.write(line + '\n');
     }
-  finish(out, file);
+  out.commit();
 }
 
 void write_summary_json(const std::filesystem::path& file, const Summary& s) {
@@ -320,9 +318,7 @@ void write_summary_json(const std::filesystem::path& file, const Summary& s) {
     paper["sslbpinn"][key] = p.sslbpinn ? json(*p.sslbpinn) : json(nullptr);
   }
   j["paper"] = paper;
-  std::ofstream out = open_out(file);
-  out << j.dump(2) << '\n';
-  finish(out, file);
+  firmware::write_file_atomically(file, j.dump(2) + '\n');
 }
 
 void print_table(std::ostream& out, const Summary& s) {

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <iosfwd>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "experiment.hpp"
@@ -25,12 +26,17 @@ struct Summary {
   unsigned threads = 1;
 };
 
-// FILE itself for a single run; otherwise <stem>_<method>_seed<k><ext> beside it.
+// A directory (one that exists, or a path ending in '/'): <method>_seed<k><extension_in_directory>
+// inside it, for one run or many. Otherwise FILE itself for a single run, and
+// <stem>_<method>_seed<k><ext> beside it for several.
+[[nodiscard]] bool names_directory(const std::filesystem::path& base);
 [[nodiscard]] std::filesystem::path run_path(const std::filesystem::path& base, core::Method method,
-                                             std::uint64_t seed, bool single_run);
+                                             std::uint64_t seed, bool single_run,
+                                             std::string_view extension_in_directory = "");
 
 // Column names of the per-tick CSV (one name per column, the summary's names without "rms_").
 [[nodiscard]] std::vector<std::string> trace_columns(bool gravity_net);
+// The files are replaced atomically (firmware/output_file.hpp); errors are ConfigError naming them.
 void write_trace_csv(const std::filesystem::path& file, const RunResult& run, bool gravity_net);
 
 // Block means of every run's norms (one row per block), for plot_results.py.

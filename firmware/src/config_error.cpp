@@ -20,8 +20,8 @@ std::string message(const std::string& file, const std::string& key, const std::
 
 }  // namespace
 
-std::string shorten_echo(std::string text) {
-  if (text.size() <= kMaxEcho) return text;
+std::string shorten_echo(std::string text, std::size_t max) {
+  if (text.size() <= max) return text;
   std::size_t cut = kEchoKept;
   // Not inside a UTF-8 sequence: back up over continuation bytes.
   while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;
@@ -31,12 +31,12 @@ std::string shorten_echo(std::string text) {
 }
 
 ConfigError::ConfigError(std::string file, std::string key, std::string value, std::string allowed)
-    : ConfigError(Shortened{}, shorten_echo(std::move(file)), shorten_echo(std::move(key)),
-                  shorten_echo(std::move(value)), std::move(allowed)) {}
+    : ConfigError(Composed{}, std::move(file), shorten_echo(std::move(key)), shorten_echo(std::move(value)),
+                  std::move(allowed)) {}
 
-ConfigError::ConfigError(Shortened, std::string file, std::string key, std::string value, std::string allowed)
-    : std::runtime_error(message(file, key, value, allowed)),
-      file_(std::move(file)),
+ConfigError::ConfigError(Composed, std::string file, std::string key, std::string value, std::string allowed)
+    : std::runtime_error(message(shorten_echo(file, kMaxPathEcho), key, value, allowed)),
+      file_(shorten_echo(std::move(file), kMaxPathEcho)),
       key_(std::move(key)),
       value_(std::move(value)),
       allowed_(std::move(allowed)) {}

@@ -65,11 +65,13 @@ bool write_all(int fd, const char* p, std::size_t n) {
 }  // namespace
 
 void check_output_path(const fs::path& path, const std::string& key, const std::string& source, OutputKind kind) {
-  const std::string shown = '"' + path.string() + '"';
+  const std::string shown = '"' + shorten_echo(path.string(), kMaxPathEcho) + '"';
   const std::string allowed = kind == OutputKind::replaced
                                   ? "a regular file, or a new file name, in an existing writable directory"
                                   : "a file in an existing writable directory, a FIFO or a character device";
-  const auto bad = [&](const std::string& why) { throw ConfigError(source, key, shown + " (" + why + ")", allowed); };
+  const auto bad = [&](const std::string& why) {
+    throw ConfigError(ConfigError::Composed{}, source, key, shown + " (" + why + ")", allowed);
+  };
   if (path.empty()) bad("empty");
   if (!path.has_filename()) bad("names a directory");
 
@@ -93,14 +95,15 @@ void check_output_path(const fs::path& path, const std::string& key, const std::
   }
 
   const fs::path dir = directory_of(path);
+  const std::string dir_shown = shorten_echo(dir.string(), kMaxPathEcho);
   if (::stat(dir.c_str(), &st) != 0) {
-    if (errno == ENOENT) bad("directory " + dir.string() + " does not exist");
-    bad("directory " + dir.string() + ": " + std::strerror(errno));
+    if (errno == ENOENT) bad("directory " + dir_shown + " does not exist");
+    bad("directory " + dir_shown + ": " + std::strerror(errno));
   }
-  if (!S_ISDIR(st.st_mode)) bad(dir.string() + " is not a directory");
+  if (!S_ISDIR(st.st_mode)) bad(dir_shown + " is not a directory");
   const fs::path probe = temporary_beside(path, "check");
   const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
-  if (fd < 0) bad("cannot create a file in " + dir.string() + ": " + std::strerror(errno));
+  if (fd < 0) bad("cannot create a file in " + dir_shown + ": " + std::strerror(errno));
   ::close(fd);
   ::unlink(probe.c_str());
 }
@@ -115,7 +118,8 @@ OutputClaim OutputClaim::claim(const fs::path& path, const std::string& key, con
     return OutputClaim(path, ProcessLock::acquire(ProcessLock::output_file_name(path)));
   } catch (const LockBusy& e) {
     if (e.holder() == ::getpid())
-      throw ConfigError(source, key, '"' + path.string() + "\" (the file of another output)",
+      throw ConfigError(ConfigError::Composed{}, source, key,
+                        '"' + shorten_echo(path.string(), kMaxPathEcho) + "\" (the file of another output)",
                         "a file no other output of this run writes");
     throw LockBusy(e.holder(), e.program(), subject);
   }

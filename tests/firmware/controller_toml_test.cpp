@@ -284,6 +284,10 @@ TEST(ControllerToml, LongValuesAreShortenedInTheMessage) {
   EXPECT_EQ(euro, std::string(118, 'a') + "... (221 bytes)");
   EXPECT_EQ(firmware::shorten_echo(std::string(300, 'c')), std::string(120, 'c') + "... (300 bytes)");
   EXPECT_EQ(firmware::shorten_echo(std::string(200, 'c')), std::string(200, 'c'));
+  // File names are paths: cut only beyond PATH_MAX.
+  const std::string path = "/" + std::string(300, 'p') + ".toml";
+  EXPECT_EQ(ConfigError(path, "gains.k1", "-1", "a finite number >= 0").file(), path);
+  EXPECT_EQ(ConfigError(std::string(5000, 'p'), "", "x", "y").file().size(), 120u + std::string("... (5000 bytes)").size());
   const std::string utf8 = firmware::shorten_echo(std::string(119, 'a') + "\xC3\xA9" + std::string(100, 'b'));
   EXPECT_EQ(utf8, std::string(119, 'a') + "... (221 bytes)");
 }

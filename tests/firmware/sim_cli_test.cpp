@@ -1,4 +1,9 @@
 // The sslbpinn-sim command line: outputs, exact warm starts through weight files, bad input.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <bit>
 #include <cstdint>
 #include <cstdlib>
@@ -10,13 +15,16 @@
 
 #include "cli.hpp"
 #include "experiment.hpp"
+#include "process.hpp"
 #include "report.hpp"
+#include "sslbpinn/firmware/output_file.hpp"
 #include "temp_dir.hpp"
 
 namespace {
 
 using namespace sslbpinn;
 using namespace sslbpinn::simapp;
+using sslbpinn::test::entries;
 using sslbpinn::test::read_all;
 using sslbpinn::test::TempDir;
 
@@ -172,6 +180,93 @@ TEST(SimCli, PlotsArePngFiles) {
     EXPECT_EQ(png.substr(1, 3), "PNG") << f;
   }
   EXPECT_GT(read_all(dir / "plots" / "plot_data.csv").size(), 1000u);
+}
+
+TEST(SimCli, ADirectoryGetsOneFilePerRunInside) {
+  TempDir dir;
+  std::filesystem::create_directories(dir / "csv");
+  std::filesystem::create_directories(dir / "w");
+  // "csv/" with its slash, "w" an existing directory without one.
+  const Cli r = cli({"--seeds", "0,1", "--duration", "0.1", "--rate", "500", "--quiet", "--csv",
+                     (dir / "csv").string() + "/", "--weights-out", (dir / "w").string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(entries(dir / "csv"), (std::vector<std::string>{"baseline_seed0.csv", "baseline_seed1.csv",
+                                                             "sslbpinn_seed0.csv", "sslbpinn_seed1.csv"}));
+  EXPECT_EQ(entries(dir / "w"), (std::vector<std::string>{"baseline_seed0.toml", "baseline_seed1.toml",
+                                                           "sslbpinn_seed0.toml", "sslbpinn_seed1.toml"}));
+  const std::string csv = read_all(dir / "csv" / "baseline_seed1.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 51);  // header + 50 ticks
+  EXPECT_NO_THROW((void)firmware::read_weights(dir / "w" / "sslbpinn_seed1.toml", kCounts));
+  // One run into a directory: the same name scheme.
+  std::filesystem::create_directories(dir / "one");
+  ASSERT_EQ(cli({"--method", "sslbpinn", "--seeds", "3-3", "--duration", "0.1", "--quiet", "--csv",
+                 (dir / "one").string() + "/"}).code, 0);
+  EXPECT_EQ(entries(dir / "one"), std::vector<std::string>{"sslbpinn_seed3.csv"});
+}
+
+TEST(SimCli, DevicesAndDirectoriesAreRefusedBeforeTheRuns) {
+  TempDir dir;
+  // --duration 1000 s: had any run started, the test would take minutes and print progress.
+  const auto refused = [](std::vector<std::string> args, std::initializer_list<std::string> parts) {
+    for (const char* a : {"--duration", "1000"}) args.emplace_back(a);
+    const Cli r = cli(std::move(args));
+    EXPECT_EQ(r.code, kExitBadInput) << r.err;
+    EXPECT_EQ(r.err.find("done in"), std::string::npos) << r.err;
+    for (const std::string& p : parts) EXPECT_NE(r.err.find(p), std::string::npos) << "'" << p << "' not in: " << r.err;
+  };
+  refused({"--seeds", "2", "--weights-out", "/dev/full"},
+          {"--weights-out /dev/full", "not a regular file", "a directory (DIR/"});
+  for (const char* odd : {"/dev/full_sslbpinn_seed0", "/dev/full_baseline_seed1"})
+    EXPECT_FALSE(std::filesystem::exists(odd)) << odd;
+  refused({"--seeds", "2", "--csv", "/dev/null"}, {"--csv /dev/null", "not a regular file"});
+  refused({"--method", "sslbpinn", "--seeds", "1", "--weights-out", "/dev/full"},
+          {"--weights-out = \"/dev/full\"", "a character device"});
+  refused({"--seeds", "1", "--summary-json", dir.path().string()}, {"--summary-json", "is a directory"});
+  refused({"--seeds", "2", "--csv", (dir / "missing").string() + "/"}, {"--csv", "does not exist"});
+  refused({"--seeds", "1", "--csv", "/proc/sys/t.csv"}, {"--csv", "cannot create a file in /proc/sys"});
+  refused({"--method", "sslbpinn", "--seeds", "1", "--csv", (dir / "x").string(), "--summary-json", (dir / "x").string()},
+          {"--summary-json", "the file of another output"});
+  EXPECT_TRUE(entries(dir.path()).empty());
+}
+
+TEST(SimCli, AnOutputAnotherProcessWritesIsRefused) {
+  TempDir dir;
+  int ready[2];
+  ASSERT_EQ(::pipe(ready), 0);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const auto c = firmware::OutputClaim::claim(dir / "s.json", "--summary-json", "", firmware::OutputKind::replaced);
+    (void)!::write(ready[1], "x", 1);
+    ::pause();
+    ::_exit(0);
+  }
+  char c = 0;
+  ASSERT_EQ(::read(ready[0], &c, 1), 1);
+  const Cli r = cli({"--seeds", "1", "--duration", "1000", "--summary-json", (dir / "s.json").string()});
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, nullptr, 0);
+  ::close(ready[0]);
+  ::close(ready[1]);
+  EXPECT_EQ(r.code, kExitRunFailed) << r.err;
+  EXPECT_NE(r.err.find("--summary-json = \"" + (dir / "s.json").string() + "\" is in use by"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("pid " + std::to_string(pid)), std::string::npos) << r.err;
+}
+
+TEST(SimCli, FullDiskKeepsThePreviousSummary) {
+  TempDir dir;
+  sslbpinn::test::SmallTmpfs fs(dir / "small", 64 * 1024);
+  if (!fs.mounted()) GTEST_SKIP() << "cannot mount a tmpfs here (" << fs.why() << ")";
+  const std::vector<std::string> args = {"--method", "sslbpinn", "--seeds", "1", "--duration", "0.1", "--quiet",
+                                         "--summary-json", (fs.path() / "s.json").string()};
+  ASSERT_EQ(cli(args).code, 0);
+  const std::string before = read_all(fs.path() / "s.json");
+  ASSERT_GT(before.size(), 1000u);
+  fs.fill();
+  const Cli r = cli(args);
+  EXPECT_EQ(r.code, kExitRunFailed);
+  EXPECT_NE(r.err.find("No space left on device"), std::string::npos) << r.err;
+  EXPECT_EQ(read_all(fs.path() / "s.json"), before);
+  EXPECT_EQ(entries(fs.path()), (std::vector<std::string>{"filler", "s.json"}));
 }
 
 }  // namespace

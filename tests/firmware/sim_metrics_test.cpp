@@ -117,6 +117,13 @@ TEST(Report, RunFileNames) {
   EXPECT_EQ(run_path("out/trace.csv", Method::baseline, 3, false), std::filesystem::path("out/trace_baseline_seed3.csv"));
   EXPECT_EQ(run_path("w.toml", Method::sslbpinn, 0, false), std::filesystem::path("w_sslbpinn_seed0.toml"));
   EXPECT_EQ(run_path("out/w.toml", Method::sslbpinn, 0, true), std::filesystem::path("out/w.toml"));
+  // A directory: files inside it, one run or many (not "out/_sslbpinn_seed0").
+  EXPECT_EQ(run_path("out/", Method::sslbpinn, 0, false, ".csv"), std::filesystem::path("out/sslbpinn_seed0.csv"));
+  EXPECT_EQ(run_path("out/", Method::baseline, 7, true, ".toml"), std::filesystem::path("out/baseline_seed7.toml"));
+  const std::filesystem::path tmp = std::filesystem::temp_directory_path();  // exists, no slash
+  EXPECT_EQ(run_path(tmp, Method::sslbpinn, 2, false, ".csv"), tmp / "sslbpinn_seed2.csv");
+  EXPECT_TRUE(names_directory("out/"));
+  EXPECT_FALSE(names_directory("out/w.toml"));
 }
 
 TEST(Report, CsvColumnsUseTheSummaryNames) {

@@ -7,17 +7,22 @@
 
 namespace sslbpinn::firmware {
 
-// Echoed text (file, key, value) longer than kMaxEcho bytes is cut to its first kEchoKept bytes
-// plus "... (N bytes)": a 10 MB value in a file must not come back whole in the message.
+// Echoed text longer than `max` bytes is cut to its first kEchoKept bytes plus "... (N bytes)":
+// a 10 MB value in a file must not come back whole in the message. Keys and values are cut
+// beyond kMaxEcho bytes, file names (paths) only beyond kMaxPathEcho.
 inline constexpr std::size_t kMaxEcho = 200;
+inline constexpr std::size_t kMaxPathEcho = 4096;
 inline constexpr std::size_t kEchoKept = 120;
-[[nodiscard]] std::string shorten_echo(std::string text);
+[[nodiscard]] std::string shorten_echo(std::string text, std::size_t max = kMaxEcho);
 
 class ConfigError : public std::runtime_error {
  public:
   // key may be empty (an unreadable file, a syntax error); value is the offending text. file, key
   // and value are shortened with shorten_echo.
   ConfigError(std::string file, std::string key, std::string value, std::string allowed);
+  // A value the caller composed of parts it shortened itself (a path and why it cannot be used).
+  struct Composed {};
+  ConfigError(Composed, std::string file, std::string key, std::string value, std::string allowed);
 
   [[nodiscard]] const std::string& file() const noexcept { return file_; }
   [[nodiscard]] const std::string& key() const noexcept { return key_; }
@@ -25,8 +30,6 @@ class ConfigError : public std::runtime_error {
   [[nodiscard]] const std::string& allowed() const noexcept { return allowed_; }
 
  private:
-  struct Shortened {};
-  ConfigError(Shortened, std::string file, std::string key, std::string value, std::string allowed);
   std::string file_, key_, value_, allowed_;
 };
 
