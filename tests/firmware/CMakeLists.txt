@@ -22,6 +22,8 @@ sslbpinn_add_test(can_backend_test SOURCES can_backend_test.cpp LIBS sslbpinn_fw
 target_compile_definitions(can_backend_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 sslbpinn_add_test(control_loop_hold_test SOURCES control_loop_hold_test.cpp LIBS sslbpinn_fw)
 target_compile_definitions(control_loop_hold_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
+sslbpinn_add_test(telemetry_writer_test SOURCES telemetry_writer_test.cpp LIBS sslbpinn_fw)
+target_compile_definitions(telemetry_writer_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 # Tests whose premise is real-time speed (1 and 10 kHz on the wall clock, a plant thread on real
 # time) carry the label realtime as well: the sanitizer and emulated test presets leave it out
 # (under load the emulated 1 kHz run once skipped 50 periods on its third tick and hit the torque
