@@ -25,6 +25,7 @@ add_library(sslbpinn_fw STATIC
   src/can_backend.cpp
   src/control_loop.cpp
   src/telemetry_writer.cpp
+  src/fw_resources.cpp
   src/fw_app.cpp)
 add_library(sslbpinn::fw ALIAS sslbpinn_fw)
 target_link_libraries(sslbpinn_fw PUBLIC sslbpinn_config sslbpinn_hal Threads::Threads

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
-#include <fstream>
 #include <memory>
 #include <optional>
 #include <random>
@@ -15,6 +14,8 @@
 
 #include "sslbpinn/firmware/can_backend.hpp"
 #include "sslbpinn/firmware/control_loop.hpp"
+#include "sslbpinn/firmware/fw_resources.hpp"
+#include "sslbpinn/firmware/output_file.hpp"
 #include "sslbpinn/firmware/rt_setup.hpp"
 #include "sslbpinn/firmware/sim_backend.hpp"
 #include "sslbpinn/firmware/telemetry_writer.hpp"
@@ -110,6 +111,10 @@ int run_fw(int argc, char** argv) {
     std::fprintf(stderr, "sslbpinn-fw: %s\n", e.what());
     return kExitBadInput;
   }
+  // Every output and the CAN interface are checked and locked before anything moves.
+  FwResources held;
+  if (const int code = held.claim(cfg, {weights_out, csv, stats_json_file}, config_file, stderr); code != kExitOk)
+    return code;
 
   hal::MonotonicClock clock;
   std::optional<hal::SocketCanBus> socket_bus;
@@ -180,7 +185,13 @@ int run_fw(int argc, char** argv) {
   std::fprintf(stderr, "supervisor: %s (%s)  rms |e| %.5f rad  telemetry dropped %llu\n%s",
                to_string(sup.state()).data(), to_string(sup.reason()).data(), writer->rms_tracking_error(),
                static_cast<unsigned long long>(loop->ticks().dropped()), backend->summary().c_str());
+  if (!cfg.telemetry.csv.empty())
+    std::fprintf(stderr, "telemetry: %s: %llu rows, %llu missing%s\n", cfg.telemetry.csv.c_str(),
+                 static_cast<unsigned long long>(writer->rows_written()),
+                 static_cast<unsigned long long>(writer->rows_dropped()),
+                 writer->csv_error().empty() ? "" : " (stopped by a write error)");
   int code = exit_code(sup);
+  if (!writer->csv_error().empty()) code = code == kExitOk ? kExitRuntime : code;
   if (!stats_json_file.empty()) {
     nlohmann::json extra;
     extra["bus"] = cfg.bus.interface;
@@ -196,14 +207,21 @@ int run_fw(int argc, char** argv) {
                              {"joint", t.joint},
                              {"detail", t.text()}});
     extra["transitions_dropped"] = loop->events().dropped();
+    extra["csv"] = cfg.telemetry.csv.empty()
+                       ? nlohmann::json(nullptr)
+                       : nlohmann::json{{"file", cfg.telemetry.csv},
+                                        {"rows", writer->rows_written()},
+                                        {"rows_missing", writer->rows_dropped()},
+                                        {"error", writer->csv_error().empty() ? nlohmann::json(nullptr)
+                                                                              : nlohmann::json(writer->csv_error())}};
     nlohmann::json& counters = extra["backend"] = {{"name", backend->name()}};
     for (const auto& [k, v] : backend->counters()) counters[k] = v;
     const std::string members = extra.dump();  // {...}: stats_json takes the members
-    std::ofstream out(stats_json_file);
-    out << stats_json(loop->stats(), to_string(sup.state()), to_string(sup.reason()),
-                      members.substr(1, members.size() - 2));
-    if (!out) {
-      std::fprintf(stderr, "sslbpinn-fw: cannot write --stats-json %s\n", stats_json_file.c_str());
+    try {
+      write_file_atomically(stats_json_file, stats_json(loop->stats(), to_string(sup.state()), to_string(sup.reason()),
+                                                        members.substr(1, members.size() - 2)));
+    } catch (const ConfigError& e) {
+      std::fprintf(stderr, "sslbpinn-fw: --stats-json %s\n", e.what());
       code = code == kExitOk ? kExitRuntime : code;
     }
   }

@@ -24,6 +24,12 @@ sslbpinn_add_test(control_loop_hold_test SOURCES control_loop_hold_test.cpp LIBS
 target_compile_definitions(control_loop_hold_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 sslbpinn_add_test(telemetry_writer_test SOURCES telemetry_writer_test.cpp LIBS sslbpinn_fw)
 target_compile_definitions(telemetry_writer_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
+# sslbpinn-fw run as a process (behind the cross build's emulator, if any).
+sslbpinn_add_test(fw_outputs_test SOURCES fw_outputs_test.cpp LIBS sslbpinn_config nlohmann_json::nlohmann_json)
+add_dependencies(fw_outputs_test sslbpinn-fw)
+string(JOIN "|" _fw_command ${CMAKE_CROSSCOMPILING_EMULATOR} "$<TARGET_FILE:sslbpinn-fw>")
+target_compile_definitions(fw_outputs_test PRIVATE SSLBPINN_FW_COMMAND="${_fw_command}"
+  SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 # Tests whose premise is real-time speed (1 and 10 kHz on the wall clock, a plant thread on real
 # time) carry the label realtime as well: the sanitizer and emulated test presets leave it out
 # (under load the emulated 1 kHz run once skipped 50 periods on its third tick and hit the torque
