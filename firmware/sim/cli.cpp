@@ -17,6 +17,7 @@
 #include <optional>
 #include <ostream>
 #include <stdexcept>
+#include <system_error>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -217,6 +218,9 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
     err << "sslbpinn-sim: " << e.what() << "\n";
     return kExitBadInput;
   } catch (const firmware::LockBusy& e) {
+    err << "sslbpinn-sim: " << e.what() << "\n";
+    return kExitRunFailed;
+  } catch (const std::system_error& e) {  // a lock that could not be made
     err << "sslbpinn-sim: " << e.what() << "\n";
     return kExitRunFailed;
   }
