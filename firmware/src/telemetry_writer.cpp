@@ -269,8 +269,8 @@ struct TelemetryWriter::Csv {
     if (failed.exchange(true)) return;
     std::string m = "telemetry.csv " + path + ": ";
     if (err == kGaveUp) {
-      m += "the reader took nothing for " + std::to_string(opt.close_timeout.count()) +
-           " ms at exit; the rows after row " + std::to_string(written.load()) + " are not written";
+      m += "the reader did not take the rest within " + std::to_string(opt.close_timeout.count()) +
+           " ms of the end; the rows after row " + std::to_string(written.load()) + " are not written";
     } else {
       m += "write failed after row " + std::to_string(written.load()) + ": " + std::strerror(err) +
            "; the run goes on without the CSV";

@@ -291,7 +291,7 @@ TEST(TelemetryWriter, AReaderStalledAtExitIsGivenUpOnAfterTheTimeout) {
   rig.ticks(500);
   w.stop();  // returns although the reader never reads
   const std::string e = w.csv_error();
-  EXPECT_NE(e.find("the reader took nothing for 100 ms at exit"), std::string::npos) << e;
+  EXPECT_NE(e.find("the reader did not take the rest within 100 ms of the end"), std::string::npos) << e;
   EXPECT_LT(w.rows_written(), 50u);
   EXPECT_EQ(w.rows_written() + w.rows_dropped(), 500u);
 }

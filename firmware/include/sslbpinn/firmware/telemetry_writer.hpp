@@ -7,6 +7,7 @@
 // (ticks A to B): why" where they would have been, and a clean close ends the file with
 // "# end: N rows, M missing". A write error (ENOSPC, EPIPE) is reported once with the row number
 // and strerror; the run goes on without the CSV, and csv_error() says so at the end.
+// stop() waits at most close_timeout for a reader to take the rest.
 #pragma once
 
 #include <atomic>
@@ -28,7 +29,8 @@ struct TelemetryOptions {
   // Formatted rows waiting for the CSV writer (about 20 s at 1 kHz); beyond it rows are dropped.
   std::size_t csv_buffer_bytes = std::size_t{8} << 20;
   std::chrono::milliseconds status_period{1000};
-  // How long stop() waits for a CSV reader that takes nothing before it gives up on the rest.
+  // How long stop() waits for the CSV writer to finish (a slow or stalled reader) before it gives
+  // up on the rows not yet written.
   std::chrono::milliseconds close_timeout{2000};
 };
 
