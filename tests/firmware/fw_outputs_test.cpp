@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -44,11 +45,32 @@ struct FwRun {
   std::string err;
 };
 
-// fw-sim.toml unless args has its own --config.
+// fw-sim.toml with an overrun budget a loaded machine without SCHED_FIFO cannot exhaust (these
+// tests are about files, not timing), written once per test process.
+std::string sim_config() {
+  static const std::string path = [] {
+    std::string text = read_all(SSLBPINN_FW_CONFIG_DIR "/fw-sim.toml");
+    const std::string from = "overrun_budget = 50 ";
+    const std::size_t at = text.find(from);
+    if (at == std::string::npos) {
+      ADD_FAILURE() << "fw-sim.toml has no '" << from << "' line to relax";
+      return std::string();
+    }
+    text.replace(at, from.size(), "overrun_budget = 1000000 ");
+    const auto file = std::filesystem::temp_directory_path() / ("sslbpinn_fw_outputs_" + std::to_string(::getpid()) + ".toml");
+    std::ofstream(file) << text;
+    return file.string();
+  }();
+  return path;
+}
+
+// sim_config() unless args has its own --config.
 std::vector<std::string> fw_args(std::vector<std::string> args) {
   std::vector<std::string> a = fw_command();
-  if (std::find(args.begin(), args.end(), "--config") == args.end())
-    for (const char* s : {"--config", SSLBPINN_FW_CONFIG_DIR "/fw-sim.toml"}) a.emplace_back(s);
+  if (std::find(args.begin(), args.end(), "--config") == args.end()) {
+    a.emplace_back("--config");
+    a.push_back(sim_config());
+  }
   for (const char* s : {"--no-rt", "--quiet"}) a.emplace_back(s);
   a.insert(a.end(), args.begin(), args.end());
   return a;
@@ -69,6 +91,16 @@ std::size_t data_rows(const std::string& csv) {
     if (csv[at + 1] != '#') ++n;
   return n;
 }
+
+// Removes the generated configuration after the last test.
+struct RemoveSimConfig : ::testing::Environment {
+  void TearDown() override {
+    std::error_code ec;
+    std::filesystem::remove(sim_config(), ec);
+  }
+};
+[[maybe_unused]] ::testing::Environment* const kRemoveSimConfig =
+    ::testing::AddGlobalTestEnvironment(new RemoveSimConfig);
 
 TEST(FwOutputs, BadOutputsAreRefusedBeforeTheFirstTick) {
   TempDir dir;
