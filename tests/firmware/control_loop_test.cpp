@@ -158,8 +158,8 @@ TEST(ControlLoop, TelemetryThreadDrainsWhileTheLoopTicks) {
   const auto csv = std::filesystem::temp_directory_path() / "sslbpinn_fw_telemetry_thread_test.csv";
   cfg.telemetry.csv = csv.string();
   cfg.telemetry.status = true;
-  fw::SimBackend backend(cfg);
-  sslbpinn::hal::MonotonicClock clock;
+  HandClock clock;
+  fw::SimBackend backend(cfg, clock);
   auto loop = std::make_unique<fw::ControlLoop>(cfg, backend, clock);
   loop->set_weights(uniform_weights(loop->weight_counts(), 0.5));
   std::FILE* log = std::tmpfile();
@@ -169,8 +169,12 @@ TEST(ControlLoop, TelemetryThreadDrainsWhileTheLoopTicks) {
   writer.start();
   constexpr std::uint64_t kTicks = 4000;  // fewer than the tick ring holds: none dropped, however slow the writer
   std::int64_t deadline = clock.now_ns();
-  for (std::uint64_t i = 0; i < kTicks; ++i, deadline += loop->period_ns()) loop->tick(deadline, deadline, 1, false);
-  loop->tick(deadline, deadline, 1, true);  // SIGTERM
+  for (std::uint64_t i = 0; i < kTicks; ++i, deadline += loop->period_ns()) {
+    clock.now = deadline;
+    loop->tick(deadline, deadline, 1, 0);
+  }
+  clock.now = deadline;
+  loop->tick(deadline, deadline, 1, SIGTERM);
   loop->finish_safe_stop();
   writer.stop();
   std::fclose(log);
@@ -179,9 +183,14 @@ TEST(ControlLoop, TelemetryThreadDrainsWhileTheLoopTicks) {
   EXPECT_EQ(writer.rows_written(), kTicks + 1);
   std::ifstream in(csv);
   std::uint64_t lines = 0;
-  for (std::string line; std::getline(in, line);) ++lines;
+  std::string last;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind('#', 0) != 0) ++lines;
+    last = line;
+  }
   std::filesystem::remove(csv);
   EXPECT_EQ(lines, writer.rows_written() + 1);  // the header, then one row per record
+  EXPECT_EQ(last, "# end: " + std::to_string(kTicks + 1) + " rows, 0 missing");
   ASSERT_FALSE(writer.transitions().empty());
   EXPECT_EQ(writer.transitions().back().to, fw::SupervisorState::safe_stop);
   EXPECT_EQ(writer.transitions().back().reason, fw::StopReason::signal);

@@ -56,7 +56,7 @@ std::string sim_config() {
       ADD_FAILURE() << "fw-sim.toml has no '" << from << "' line to relax";
       return std::string();
     }
-    text.replace(at, from.size(), "overrun_budget = 1000000 ");
+    text.replace(at, from.size(), "overrun_budget = 10000 ");
     const auto file = std::filesystem::temp_directory_path() / ("sslbpinn_fw_outputs_" + std::to_string(::getpid()) + ".toml");
     std::ofstream(file) << text;
     return file.string();

@@ -19,6 +19,8 @@
 
 #include <gtest/gtest.h>
 
+#include <csignal>
+
 #include "process.hpp"
 #include "sslbpinn/firmware/sim_backend.hpp"
 #include "temp_dir.hpp"
@@ -60,12 +62,12 @@ fw::FwConfig rig_config(const std::string& csv) {
 // The in-process plant and the loop, ticked by the test.
 struct Rig {
   fw::FwConfig cfg;
-  fw::SimBackend backend;
   VirtualClock clock;
+  fw::SimBackend backend;
   std::unique_ptr<fw::ControlLoop> loop;
   std::int64_t deadline = 0;
 
-  explicit Rig(const std::string& csv) : cfg(rig_config(csv)), backend(cfg) {
+  explicit Rig(const std::string& csv) : cfg(rig_config(csv)), backend(cfg, clock) {
     loop = std::make_unique<fw::ControlLoop>(cfg, backend, clock);
     fw::WeightSet w;
     const fw::WeightCounts n = loop->weight_counts();
@@ -79,7 +81,7 @@ struct Rig {
   void ticks(int n, bool stop = false) {
     for (int i = 0; i < n; ++i, deadline += loop->period_ns()) {
       clock.sleep_until(deadline);
-      loop->tick(deadline, deadline, 1, stop);
+      loop->tick(deadline, deadline, 1, stop ? SIGTERM : 0);
     }
   }
 };

@@ -93,7 +93,10 @@ class SafetySupervisor {
   using Limits = SafetyLimitsT<N>;
   using Input = SafetyInputT<N>;
 
-  explicit SafetySupervisor(const Limits& limits) noexcept : limits_(limits) {}
+  // An overrun budget beyond kMaxOverrunBudget is taken as kMaxOverrunBudget (the ring's size).
+  explicit SafetySupervisor(const Limits& limits) noexcept : limits_(limits) {
+    if (limits_.overrun_budget > kMaxOverrunBudget) limits_.overrun_budget = kMaxOverrunBudget;
+  }
 
   [[nodiscard]] SupervisorState state() const noexcept { return state_; }
   // Why the last safe-stop happened (kept when a failed disable then makes it a fault).
