@@ -21,6 +21,7 @@ add_library(sslbpinn_fw STATIC
   src/safety_supervisor.cpp
   src/loop_stats.cpp
   src/rt_setup.cpp
+  src/signal_guard.cpp
   src/sim_backend.cpp
   src/can_backend.cpp
   src/control_loop.cpp

@@ -1,6 +1,7 @@
 # hal: bus/actuator/clock interfaces, the SocketCAN driver, motor protocol codecs and MotorDriver.
 add_library(sslbpinn_hal STATIC
   src/can_bus.cpp
+  src/can_link.cpp
   src/clock.cpp
   src/decode.cpp
   src/joint_actuators.cpp
@@ -8,7 +9,8 @@ add_library(sslbpinn_hal STATIC
   src/mit_limits.cpp
   src/motor_driver.cpp
   src/odrive_codec.cpp
-  src/socketcan_bus.cpp)
+  src/socketcan_bus.cpp
+  src/stop_frames.cpp)
 add_library(sslbpinn::hal ALIAS sslbpinn_hal)
 target_include_directories(sslbpinn_hal PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)

@@ -9,6 +9,8 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include "sslbpinn/hal/can_link.hpp"
+
 namespace sslbpinn::firmware {
 
 hal::Result<std::unique_ptr<CanBackend>> CanBackend::create(hal::CanBus& bus, const FwConfig& config,
@@ -58,25 +60,11 @@ void CanBackend::write(const std::array<double, 2>& tau, double) noexcept {
 
 std::string CanBackend::flush_tx_queue() {
   if (ifname_.empty()) return "in-process bus: no interface queue to flush";
-  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-  const auto fail = [&](const char* step) {
-    const std::string msg = std::string("warning: could not flush the TX queue of ") + ifname_ + " (" + step +
-                            ": " + std::strerror(errno) + "); before re-enabling run: ip link set " + ifname_ +
-                            " down && ip link set " + ifname_ + " up";
-    if (fd >= 0) ::close(fd);
-    return msg;
-  };
-  if (fd < 0) return fail("socket");
-  ifreq ifr{};
-  std::strncpy(ifr.ifr_name, ifname_.c_str(), IFNAMSIZ - 1);
-  if (::ioctl(fd, SIOCGIFFLAGS, &ifr) < 0) return fail("SIOCGIFFLAGS");
-  const short up = ifr.ifr_flags;
-  ifr.ifr_flags = static_cast<short>(up & ~IFF_UP);
-  if (::ioctl(fd, SIOCSIFFLAGS, &ifr) < 0) return fail("link down");
-  ifr.ifr_flags = up;
-  if (::ioctl(fd, SIOCSIFFLAGS, &ifr) < 0) return fail("link up");
-  ::close(fd);
-  return "flushed the TX queue of " + ifname_ + " (link down/up)";
+  // Over rtnetlink: the service unit's RestrictAddressFamilies has no AF_INET for SIOCSIFFLAGS.
+  const hal::Error e = hal::flush_link_queue(ifname_);
+  if (e.message.empty()) return "flushed the TX queue of " + ifname_ + " (link down/up)";
+  return "warning: could not flush the TX queue of " + ifname_ + " (" + e.message + "); before re-enabling run: ip link set " +
+         ifname_ + " down && ip link set " + ifname_ + " up";
 }
 
 std::vector<std::pair<std::string, std::uint64_t>> CanBackend::counters() const {

@@ -2,7 +2,6 @@
 #include "sslbpinn/firmware/fw_app.hpp"
 
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -17,24 +16,14 @@
 #include "sslbpinn/firmware/fw_resources.hpp"
 #include "sslbpinn/firmware/output_file.hpp"
 #include "sslbpinn/firmware/rt_setup.hpp"
+#include "sslbpinn/firmware/signal_guard.hpp"
 #include "sslbpinn/firmware/sim_backend.hpp"
 #include "sslbpinn/firmware/telemetry_writer.hpp"
 #include "sslbpinn/hal/socketcan_bus.hpp"
+#include "sslbpinn/hal/stop_frames.hpp"
 
 namespace sslbpinn::firmware {
 namespace {
-
-LoopRequests* g_requests = nullptr;
-
-extern "C" void on_stop_signal(int sig) {
-  if (g_requests != nullptr) {
-    g_requests->signal.store(sig);
-    g_requests->stop.store(true);
-  }
-}
-extern "C" void on_reenable_signal(int) {
-  if (g_requests != nullptr) g_requests->reenable.store(true);
-}
 
 // U(-b, b) from std::mt19937_64(seed) in the order M, C, F, G: sslbpinn-sim's initial weights.
 WeightSet random_weights(std::uint64_t seed, double bound, const WeightCounts& n, bool gravity_net) {
@@ -78,9 +67,11 @@ int run_fw(int argc, char** argv) {
   app.add_flag("--no-rt", no_rt, "skip mlockall, SCHED_FIFO, affinity and cpu_dma_latency");
   app.add_flag("--quiet", quiet, "no status line");
   app.footer(
-      "Signals: SIGINT/SIGTERM stop (zero torque, then disable); SIGUSR1 re-enables after a safe stop when\n"
-      "safety.on_safe_stop = \"hold\". Exit codes: 0 stopped by --duration or a signal, 1 runtime error\n"
-      "(bus, files), 2 bad input, 3 safe stop for a fault, 4 fault (the drives did not confirm the stop).");
+      "Signals: SIGINT, SIGTERM, SIGHUP and every other terminating one stop (zero torque, then disable); a\n"
+      "crash (SIGSEGV, SIGABRT, ...) sends zero torque and the disable itself before the process dies; SIGPIPE\n"
+      "is ignored. SIGUSR1 re-enables after a safe stop when safety.on_safe_stop = \"hold\".\n"
+      "Exit codes: 0 stopped by --duration or a signal, 1 runtime error (bus, files), 2 bad input, 3 safe stop\n"
+      "for a fault, 4 fault (the drives did not confirm the stop).");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -166,17 +157,16 @@ int run_fw(int argc, char** argv) {
   RtSetup rt;
   if (!no_rt) std::fputs(format_steps(rt.apply(cfg.loop)).c_str(), stderr);
 
+  // Every terminating signal now stops the arm through the loop, and a crash sends the stop frames
+  // itself (signal_guard.hpp), until run_fw returns: a second signal does not cut the stop sequence
+  // short. Declared after socket_bus, so the crash stop is disarmed before the socket closes.
   LoopRequests requests;
-  g_requests = &requests;
-  std::signal(SIGINT, on_stop_signal);
-  std::signal(SIGTERM, on_stop_signal);
-  std::signal(SIGUSR1, on_reenable_signal);
+  SignalGuard signals(requests);
+  if (socket_bus) signals.add_crash_stop(socket_bus->native_handle(), hal::encode_stop_frames(motor_driver_config(cfg)).view());
+  std::fprintf(stderr, "sslbpinn-fw: %s\n", signals.summary().c_str());
 
   if (loop->enable()) loop->run(requests);
   loop->finish_safe_stop();
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
-  g_requests = nullptr;
   writer->stop();
 
   const SafetySupervisor& sup = loop->supervisor();

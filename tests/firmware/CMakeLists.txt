@@ -43,3 +43,14 @@ set_tests_properties(ControlLoop.SimTwoSecondsAt1kHz ControlLoop.SimHalfASecondA
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/realtime_labels.cmake)
 sslbpinn_add_test(fault_matrix_test SOURCES fault_matrix_test.cpp LIBS sslbpinn_fw sslbpinn_can_plant)
 target_compile_definitions(fault_matrix_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
+# Signals: roles, flags and real crashes in forked children (signal_guard_test); sslbpinn-fw as a
+# child process stopped by each terminating signal, its log pipe closed (fw_signals_test). The
+# latter runs the native program, so not in cross builds.
+sslbpinn_add_test(signal_guard_test SOURCES signal_guard_test.cpp LIBS sslbpinn_fw Threads::Threads)
+if(CMAKE_CROSSCOMPILING)
+  target_compile_definitions(signal_guard_test PRIVATE SSLBPINN_TEST_EMULATED=1)
+else()
+  sslbpinn_add_test(fw_signals_test SOURCES fw_signals_test.cpp LIBS sslbpinn_fw sslbpinn_simapp nlohmann_json::nlohmann_json Threads::Threads TIMEOUT 120)
+  target_compile_definitions(fw_signals_test PRIVATE SSLBPINN_FW_PROGRAM="$<TARGET_FILE:sslbpinn-fw>")
+  add_dependencies(fw_signals_test sslbpinn-fw)
+endif()

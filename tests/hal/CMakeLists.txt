@@ -14,3 +14,8 @@ sslbpinn_add_test(hal_clock_test SOURCES clock_test.cpp LIBS sslbpinn_hal)
 sslbpinn_add_test(hal_virtual_can_bus_test SOURCES virtual_can_bus_test.cpp LIBS sslbpinn_sim_can
   LABELS unit threads)
 sslbpinn_add_test(hal_drive_emulators_test SOURCES drive_emulators_test.cpp LIBS sslbpinn_sim_can)
+sslbpinn_add_test(hal_stop_frames_test SOURCES stop_frames_test.cpp LIBS sslbpinn_hal sslbpinn_sim_can)
+sslbpinn_add_test(hal_can_link_test SOURCES can_link_test.cpp LIBS sslbpinn_hal)
+if(CMAKE_CROSSCOMPILING)
+  target_compile_definitions(hal_can_link_test PRIVATE SSLBPINN_TEST_EMULATED=1)
+endif()

@@ -26,8 +26,8 @@ class CanBackend final : public Backend {
   hal::ActuatorStatus disable(std::int64_t deadline_ns) noexcept override { return driver_.disable(deadline_ns); }
   void read(std::int64_t deadline_ns, BackendFeedback& out) noexcept override;
   void write(const std::array<double, 2>& tau, double dt) noexcept override;
-  // Link down and up (SIOCSIFFLAGS): the kernel frees the interface's queue. Needs CAP_NET_ADMIN;
-  // without it the text says so and how to do it by hand.
+  // Link down and up (rtnetlink, hal::flush_link_queue): the kernel frees the interface's queue.
+  // Needs CAP_NET_ADMIN; without it the text says so and how to do it by hand.
   std::string flush_tx_queue() override;
   [[nodiscard]] std::vector<std::pair<std::string, std::uint64_t>> counters() const override;
   [[nodiscard]] const hal::MotorDriver& driver() const noexcept { return driver_; }
