@@ -79,8 +79,9 @@ unit)
   out=$(systemd-analyze verify "$scratch/sslbpinn-fw.service" 2>&1) || { echo "$out"; fail "systemd-analyze verify"; }
   [[ -z $out ]] || { echo "$out"; fail "systemd-analyze verify reported diagnostics"; }
   for k in User=sslbpinn Restart=no LimitRTPRIO=99 LimitMEMLOCK=infinity CPUAffinity=1 NoNewPrivileges=yes \
-           ProtectSystem=strict 'AmbientCapabilities=CAP_SYS_NICE CAP_IPC_LOCK' \
-           'CapabilityBoundingSet=CAP_SYS_NICE CAP_IPC_LOCK'; do
+           ProtectSystem=strict 'AmbientCapabilities=CAP_SYS_NICE CAP_IPC_LOCK CAP_NET_ADMIN' \
+           'CapabilityBoundingSet=CAP_SYS_NICE CAP_IPC_LOCK CAP_NET_ADMIN' \
+           'RestrictAddressFamilies=AF_CAN AF_NETLINK AF_UNIX'; do
     grep -qx "$k" "$unit" || fail "unit lacks $k"
   done
   ! grep -q '^RestrictRealtime=yes' "$unit" || fail "RestrictRealtime=yes forbids SCHED_FIFO"

@@ -190,7 +190,10 @@ hal::MotorDriverConfig mit_two_joints() {
   return c;
 }
 
-void null_write() {
+// The faults themselves, out of UBSan's reach (the asan preset would report and exit instead).
+#define SSLBPINN_NO_UBSAN __attribute__((no_sanitize("undefined")))
+
+SSLBPINN_NO_UBSAN void null_write() {
   volatile int* volatile p = nullptr;
   *p = 1;
 }
@@ -209,7 +212,7 @@ void bus_error() {
   if (p == MAP_FAILED || ::ftruncate(fd, 0) != 0) ::raise(SIGBUS);
   p[0] = 1;  // the page is beyond the end of the file now
 }
-void divide_by_zero() {
+SSLBPINN_NO_UBSAN void divide_by_zero() {
 #if defined(__x86_64__) || defined(__i386__)
   volatile int zero = 0;
   volatile int one = 1;

@@ -223,23 +223,68 @@ if(TARGET hil_portable AND TARGET sslbpinn_fw)
   sslbpinn_warnings(hil_sslbpinn_fw)
   sslbpinn_hil_static(hil_sslbpinn_fw)
 
+  # Test-only: sslbpinn-fw whose K-th CAN frame write crashes ($SSLBPINN_TEST_CRASH_AT_FRAME, see
+  # fw_crash_hook.cpp); the crash trigger exists in this program only.
+  add_executable(hil_sslbpinn_fw_crash ${PROJECT_SOURCE_DIR}/firmware/fw/main.cpp fw_crash_hook.cpp)
+  set_target_properties(hil_sslbpinn_fw_crash PROPERTIES OUTPUT_NAME sslbpinn-fw-crash)
+  target_link_libraries(hil_sslbpinn_fw_crash PRIVATE hil_portable_fw)
+  target_link_options(hil_sslbpinn_fw_crash PRIVATE -Wl,--wrap=write)
+  sslbpinn_warnings(hil_sslbpinn_fw_crash)
+  sslbpinn_hil_static(hil_sslbpinn_fw_crash)
+
+  # Prints the interface's link down/up changes (rtnetlink): the TX-queue flush seen from outside.
+  add_executable(hil_link_monitor link_monitor.cpp)
+  set_target_properties(hil_link_monitor PROPERTIES OUTPUT_NAME link-monitor)
+  sslbpinn_warnings(hil_link_monitor)
+  sslbpinn_hil_static(hil_link_monitor)
+
+  # Runs a program under the service unit's restrictions, read from the unit file (seccomp for
+  # RestrictAddressFamilies: libseccomp, linked statically for the VM).
+  find_library(SSLBPINN_SECCOMP_STATIC NAMES libseccomp.a)
+  find_path(SSLBPINN_SECCOMP_INCLUDE_DIR seccomp.h)
+  if(SSLBPINN_SECCOMP_STATIC AND SSLBPINN_SECCOMP_INCLUDE_DIR)
+    add_executable(hil_unit_sandbox unit_sandbox.cpp)
+    set_target_properties(hil_unit_sandbox PROPERTIES OUTPUT_NAME unit-sandbox)
+    target_include_directories(hil_unit_sandbox SYSTEM PRIVATE ${SSLBPINN_SECCOMP_INCLUDE_DIR})
+    target_link_libraries(hil_unit_sandbox PRIVATE ${SSLBPINN_SECCOMP_STATIC})
+    sslbpinn_warnings(hil_unit_sandbox)
+    sslbpinn_hil_static(hil_unit_sandbox)
+  else()
+    message(STATUS "hil.fw_bus_off_unit*: skipped (no static libseccomp: apt-get install libseccomp-dev)")
+  endif()
+
   add_executable(hil_fw_check hil_fw_check.cpp)
   target_include_directories(hil_fw_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(hil_fw_check PRIVATE sslbpinn_hal nlohmann_json::nlohmann_json)
   sslbpinn_warnings(hil_fw_check)
 
   # The firmware against the plant over vcan, one fault each (virtual time, 1 kHz):
-  # <test name> <scenario> <protocol> <seconds>.
-  set(_fw_data ${CMAKE_CURRENT_SOURCE_DIR}/config/fw-hil-mit.toml ${CMAKE_CURRENT_SOURCE_DIR}/config/fw-hil-odrive.toml)
-  foreach(t "kill_restart_mit;kill_restart;mit;3" "kill_restart_odrive;kill_restart;odrive;3"
-            "delay_mit;delay;mit;2" "delay_short_mit;delay_short;mit;2" "bus_off_mit;bus_off;mit;2")
+  # <test name> <scenario> <protocol> <seconds>. crash_*: the test build crashes inside a tick;
+  # bus_off_unit*: sslbpinn-fw under the service unit's restrictions (unit-sandbox), with and
+  # without CAP_NET_ADMIN.
+  set(_fw_data ${CMAKE_CURRENT_SOURCE_DIR}/config/fw-hil-mit.toml ${CMAKE_CURRENT_SOURCE_DIR}/config/fw-hil-odrive.toml
+               ${PROJECT_SOURCE_DIR}/firmware/systemd/sslbpinn-fw.service)
+  set(_fw_tests kill_restart_mit|kill_restart|mit|3 kill_restart_odrive|kill_restart|odrive|3
+                delay_mit|delay|mit|2 delay_short_mit|delay_short|mit|2 bus_off_mit|bus_off|mit|2
+                crash_mit|crash|mit|2 crash_odrive|crash|odrive|2)
+  if(TARGET hil_unit_sandbox)
+    list(APPEND _fw_tests bus_off_unit_mit|bus_off_unit|mit|2 bus_off_unit_nocap_mit|bus_off_unit_nocap|mit|2)
+  endif()
+  foreach(t IN LISTS _fw_tests)
+    string(REPLACE "|" ";" t "${t}")
     list(GET t 0 name)
     list(GET t 1 scenario)
     list(GET t 2 proto)
     list(GET t 3 seconds)
+    set(_bins hil_sslbpinn_plant hil_sslbpinn_fw hil_link_monitor)
+    if(scenario STREQUAL "crash")
+      list(APPEND _bins hil_sslbpinn_fw_crash)
+    elseif(scenario MATCHES "^bus_off_unit")
+      list(APPEND _bins hil_unit_sandbox)
+    endif()
     sslbpinn_add_hil_test(fw_${name}
       GUEST_SCRIPT hil_fw_faults.sh
-      BINS hil_sslbpinn_plant hil_sslbpinn_fw
+      BINS ${_bins}
       DATA ${_fw_data}
       ARGS ${scenario} ${proto} ${seconds}
       ICOUNT_SHIFT 1

@@ -2,7 +2,8 @@
 // fault (see hil_fw_faults.sh). It reads what the firmware says of itself (stats.json, fw.log,
 // fw.csv, its exit status) and checks it against what was on the bus (candump.log).
 //
-// usage: hil_fw_check --scenario kill_restart|delay|delay_short|bus_off --protocol mit|odrive --seconds S
+// usage: hil_fw_check --scenario kill_restart|delay|delay_short|bus_off|bus_off_unit|bus_off_unit_nocap|crash
+//                     --protocol mit|odrive --seconds S
 //        (run in the result directory)
 //
 // The bus is read as rounds: one torque command per joint per tick while running, so round i of
@@ -16,7 +17,13 @@
 //     find nothing (stale_ticks 2, 4 missing replies), then each read gets a reply 3 periods
 //     old; no stop, the run ends with its duration.
 //   * bus-off: the error frame follows round c - 1; tick c reads it and stops (reaction 1) and no
-//     torque command goes out after the error frame.
+//     torque command goes out after the error frame; the TX-queue flush took the link down, then up
+//     (link.log). Under the unit's restrictions (bus_off_unit) the same, and the sandbox's report
+//     shows them applied; without CAP_NET_ADMIN (bus_off_unit_nocap) the flush fails saying what is
+//     missing and the link stays up.
+//   * crash: the test build dies of SIGSEGV writing joint 1's command of round 1000; on the bus,
+//     after joint 0's command of that round, come zero torque for both joints and both disables,
+//     then nothing more from the host, and no statistics exist.
 //   * plant restarted (kill_restart): no frame to the drives between the stop's disable and the
 //     re-enable (SIGUSR1, a marker frame on the bus), though the new plant was up for 0.3 s; after
 //     the re-enable the firmware tracks again.
@@ -25,6 +32,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -259,6 +267,74 @@ int check_stale_stop(const std::vector<Event>& ev, const Segment& s, std::int64_
   return static_cast<int>(reaction);
 }
 
+// The round whose joint-1 command crashes the test build (see hil_fw_faults.sh).
+constexpr std::size_t kCrashRound = 1000;
+
+void check_crash(bool mit, const std::vector<Event>& ev, const std::string& log, int status) {
+  check(status == 128 + 11, "exit status " + std::to_string(status) + " (139: the process died of SIGSEGV)");
+  check(!std::ifstream("stats.json"), "no stats.json: the process died in the loop");
+  check(log.find("crash stop on ") != std::string::npos && log.find("(4 frames to 1 CAN socket)") != std::string::npos,
+        "the crash stop was armed with 4 frames for the CAN socket (fw.log)");
+  std::vector<std::size_t> host;  // frames to the drives, in bus order
+  for (std::size_t i = 0; i < ev.size(); ++i)
+    if (ev[i].kind == Kind::torque || ev[i].kind == Kind::enable || ev[i].kind == Kind::disable ||
+        ev[i].kind == Kind::host_other)
+      host.push_back(i);
+  std::size_t first_torque = host.size();
+  for (std::size_t h = 0; h < host.size() && first_torque == host.size(); ++h)
+    if (ev[host[h]].kind == Kind::torque) first_torque = h;
+  // From the first command on: rounds 0..999 of the loop (joint 0, joint 1), joint 0 of round 1000,
+  // then the crash handler's four frames.
+  const std::size_t loop_frames = 2 * kCrashRound + 1;
+  const std::size_t after = host.size() - std::min(host.size(), first_torque);
+  check(after == loop_frames + 4, std::to_string(after) + " frames to the drives from the first command (" +
+                                      std::to_string(loop_frames) + " from the loop + 4 from the crash handler)");
+  if (after != loop_frames + 4) return;
+  const auto at = [&](std::size_t k) -> const Event& { return ev[host[first_torque + k]]; };
+  std::size_t misordered = 0;
+  for (std::size_t k = 0; k < loop_frames; ++k)
+    misordered += at(k).kind == Kind::torque && at(k).joint == static_cast<int>(k % 2) ? 0U : 1U;
+  check(misordered == 0, std::to_string(misordered) + " of the loop's frames are not the joints' commands in turn");
+  const Event& last = at(loop_frames - 1);
+  check(last.joint == 0 && std::abs(last.torque) > 0.05,
+        "the last command before the crash (joint 0, round 1000) drives the arm: " + str(last.torque) + " N m");
+  for (std::size_t j = 0; j < 2; ++j) {
+    const Event& zero = at(loop_frames + j);
+    const Event& off = at(loop_frames + 2 + j);
+    check(zero.kind == Kind::torque && zero.joint == static_cast<int>(j) && std::abs(zero.torque) < 0.05,
+          "crash frame " + std::to_string(j) + ": zero torque for joint " + std::to_string(j) + " (" +
+              str(zero.torque) + " N m)");
+    check(off.kind == Kind::disable && off.joint == static_cast<int>(j),
+          "crash frame " + std::to_string(2 + j) + ": the disable of joint " + std::to_string(j) +
+              (mit ? " (exit motor mode)" : " (Set_Axis_State idle)"));
+  }
+  if (mit) {
+    // Each MIT drive answers every frame: the replies after the disables show both took them.
+    bool replied[2] = {false, false};
+    for (std::size_t i = host[first_torque + loop_frames + 3] + 1; i < ev.size(); ++i)
+      if (ev[i].kind == Kind::feedback && ev[i].joint >= 0) replied[ev[i].joint] = true;
+    check(replied[0] && replied[1], "both drives answered after the disables");
+  }
+  const char* mode = std::getenv("HIL_MODE");
+  if (mode != nullptr && std::string_view(mode) == "vm-icount") {
+    const double gap_ms = static_cast<double>(at(loop_frames).t_ns - last.t_ns) * 1e-6;
+    check(gap_ms < 1.0, "the crash frames follow the last command within a period: " + str(gap_ms) + " ms");
+  }
+  std::fprintf(stderr, "hil_fw_check: crash at round %zu -> zero torque and disable from the crash handler\n",
+               kCrashRound);
+}
+
+// link.log of link-monitor: the "down" / "up" changes of the interface, in order.
+std::vector<std::string> link_changes() {
+  std::ifstream f("link.log");
+  std::vector<std::string> out;
+  for (std::string line; std::getline(f, line);) {
+    const auto sp = line.rfind(' ');
+    if (line != "ready" && sp != std::string::npos) out.push_back(line.substr(sp + 1));
+  }
+  return out;
+}
+
 int run(int argc, char** argv) {
   std::string scenario, protocol;
   double seconds = 0.0;
@@ -269,13 +345,15 @@ int run(int argc, char** argv) {
     else if (a == "--seconds") seconds = std::strtod(argv[i + 1], nullptr);
     else throw std::runtime_error("unknown argument " + std::string(a));
   }
-  if ((scenario != "kill_restart" && scenario != "delay" && scenario != "delay_short" && scenario != "bus_off") ||
-      (protocol != "mit" && protocol != "odrive") || !(seconds > 0.0))
+  const std::vector<std::string> known = {"kill_restart", "delay", "delay_short", "bus_off",
+                                          "bus_off_unit", "bus_off_unit_nocap", "crash"};
+  if (std::find(known.begin(), known.end(), scenario) == known.end() || (protocol != "mit" && protocol != "odrive") ||
+      !(seconds > 0.0))
     throw std::runtime_error(
-        "usage: hil_fw_check --scenario kill_restart|delay|delay_short|bus_off --protocol mit|odrive --seconds S");
+        "usage: hil_fw_check --scenario kill_restart|delay|delay_short|bus_off|bus_off_unit|bus_off_unit_nocap|crash "
+        "--protocol mit|odrive --seconds S");
   const bool mit = protocol == "mit";
 
-  const json stats = json::parse(read_text("stats.json"));
   const std::string log = read_text("fw.log");
   const int status = std::stoi(read_text("fw.status"));
   const hil::CandumpLog dump = hil::read_candump_log("candump.log");
@@ -287,6 +365,11 @@ int run(int argc, char** argv) {
     if (ev.back().kind == Kind::unknown) ++unknown;
   }
   check(unknown == 0, std::to_string(unknown) + " frames on the bus that are neither the protocol's nor markers");
+  if (scenario == "crash") {
+    check_crash(mit, ev, log, status);
+    return g_failures == 0 ? 0 : 1;
+  }
+  const json stats = json::parse(read_text("stats.json"));
 
   // What every scenario shares.
   const double rate = stats.value("rate_hz", 0.0);
@@ -413,7 +496,30 @@ int run(int argc, char** argv) {
   } else {
     const json& stop = transition(stats, 2);
     check(is(stop, "running", "safe-stop", "bus-off"), "the error frame: running -> safe-stop (bus-off): " + describe(stop));
-    check(log.find("flushed the TX queue of") != std::string::npos, "the stop flushed the interface's TX queue (fw.log)");
+    const bool unit = scenario != "bus_off", cap = scenario != "bus_off_unit_nocap";
+    const std::vector<std::string> link = link_changes();
+    std::string changes;
+    for (const std::string& c : link) changes += " " + c;
+    if (cap) {
+      check(log.find("flushed the TX queue of") != std::string::npos, "the stop flushed the interface's TX queue (fw.log)");
+      check(link == std::vector<std::string>{"down", "up"}, "the flush took the link down, then up (link.log:" + changes + ")");
+    } else {
+      check(log.find("could not flush the TX queue of") != std::string::npos &&
+                log.find("link down: Operation not permitted; it needs CAP_NET_ADMIN") != std::string::npos,
+            "without CAP_NET_ADMIN the flush says what is missing (fw.log)");
+      check(link.empty(), "without CAP_NET_ADMIN the link stays up (link.log:" + changes + ")");
+    }
+    if (unit) {
+      // The restrictions were in force: the sandbox's report of itself, and real time still works.
+      for (const std::string& line :
+           {std::string("unit-sandbox: uid 65534 gid 65534, no_new_privs 1"),
+            std::string("unit-sandbox: ambient: ") + (cap ? "CAP_NET_ADMIN " : "") + "CAP_IPC_LOCK CAP_SYS_NICE",
+            std::string("unit-sandbox: bounding: ") + (cap ? "CAP_NET_ADMIN " : "") + "CAP_IPC_LOCK CAP_SYS_NICE",
+            std::string("unit-sandbox: socket(AF_INET): refused (EAFNOSUPPORT)"),
+            std::string("unit-sandbox: socket(AF_NETLINK): allowed"), std::string("unit-sandbox: socket(AF_CAN): allowed"),
+            std::string("rt: mlockall: ok"), std::string("rt: sched_fifo: ok, priority 80")})
+        check(log.find(line) != std::string::npos, "fw.log: " + line);
+    }
     std::optional<std::size_t> err;
     for (std::size_t i = 0; i < ev.size() && !err; ++i)
       if (ev[i].kind == Kind::error) err = i;

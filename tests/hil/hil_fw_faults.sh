@@ -10,7 +10,14 @@
 #   delay         from plant time 1.0 s every frame of the plant is held 5 ms (more than
 #                 stale_ticks periods).
 #   delay_short   the same with 2.5 ms, within the stale budget.
-#   bus_off       the plant sends a bus-off error frame at plant time 1.0 s.
+#   bus_off       the plant sends a bus-off error frame at plant time 1.0 s; link-monitor records
+#                 the interface going down and up (the firmware's TX-queue flush) in link.log.
+#   bus_off_unit  the same with sslbpinn-fw under the service unit's restrictions (unit-sandbox reads
+#                 them from sslbpinn-fw.service: uid 65534, its capabilities, no_new_privs,
+#                 RestrictAddressFamilies as a seccomp filter).
+#   bus_off_unit_nocap  the same without CAP_NET_ADMIN: the flush must say what is missing.
+#   crash         the test build sslbpinn-fw-crash crashes (SIGSEGV) writing joint 1's command of
+#                 tick 1000; its crash handler sends the stop frames.
 # What the script does is also put on the bus as marker frames (ID 0x7F0, one byte: 1 plant
 # killed, 2 new plant started, 3 re-enable requested), so candump.log orders them with the traffic;
 # no program under test receives that ID. events.txt lists them for a reader.
@@ -50,14 +57,44 @@ case $scenario in
   kill_restart) start_plant plant ;;
   delay)        start_plant plant --delay-us 5000 --delay-from-s 1.0 ;;
   delay_short)  start_plant plant --delay-us 2500 --delay-from-s 1.0 ;;
-  bus_off)      start_plant plant --error-frame-at-s 1.0 ;;
+  bus_off*)     start_plant plant --error-frame-at-s 1.0 ;;
+  crash)        start_plant plant ;;
   *)            hil_log "unknown scenario '$scenario'"; exit 2 ;;
+esac
+monitor=
+case $scenario in
+  bus_off*)
+    link-monitor "$HIL_IFACE" >"$HIL_OUT/link.log" 2>&1 &
+    monitor=$!
+    wait_log "$HIL_OUT/link.log" ready 10 ;;
 esac
 # -D: the firmware's TX-queue flush takes the link down and up; candump keeps recording.
 hil_candump_start "$HIL_OUT/candump.log" --errors -D
 
-sslbpinn-fw --config "$cfg" --bus "can:$HIL_IFACE" --duration "$seconds" \
-  --stats-json "$HIL_OUT/stats.json" --csv "$HIL_OUT/fw.csv" >"$HIL_OUT/fw.log" 2>&1 &
+out=$HIL_OUT
+case $scenario in
+  crash)
+    # Its K-th CAN frame: after the enable's frames (MIT 2, ODrive 6) and 1000 rounds of two
+    # commands, joint 0's command of round 1000 goes out and joint 1's crashes.
+    enable_frames=2
+    [ "$protocol" = mit ] || enable_frames=6
+    export SSLBPINN_TEST_CRASH_AT_FRAME=$((enable_frames + 2 * 1000 + 2))
+    event "crash at CAN frame $SSLBPINN_TEST_CRASH_AT_FRAME"
+    set -- sslbpinn-fw-crash ;;
+  bus_off_unit*)
+    out=$HIL_OUT/run  # written by the service's user
+    mkdir -p "$out"
+    chown 65534:65534 "$out"
+    without=
+    [ "$scenario" = bus_off_unit ] || without="--without CAP_NET_ADMIN"
+    # shellcheck disable=SC2086
+    set -- unit-sandbox --unit "$HIL_DATA/sslbpinn-fw.service" --uid 65534 --gid 65534 $without -- \
+      "$HIL_BIN/sslbpinn-fw" ;;
+  *)
+    set -- sslbpinn-fw ;;
+esac
+"$@" --config "$cfg" --bus "can:$HIL_IFACE" --duration "$seconds" \
+  --stats-json "$out/stats.json" --csv "$out/fw.csv" >"$HIL_OUT/fw.log" 2>&1 &
 fw=$!
 event "firmware started"
 wait_log "$HIL_OUT/fw.log" "enabling -> running" 20
@@ -85,9 +122,19 @@ event "firmware exited with status $rc"
 hil_candump_stop
 kill "$plant" 2>/dev/null || true
 wait "$plant" 2>/dev/null || true
+if [ -n "$monitor" ]; then
+  kill "$monitor"
+  wait "$monitor" 2>/dev/null || true
+  cat "$HIL_OUT/link.log"
+fi
+if [ "$out" != "$HIL_OUT" ]; then
+  for f in "$out"/*; do [ -e "$f" ] && mv "$f" "$HIL_OUT/"; done
+  rmdir "$out"
+fi
 echo "$rc" >"$HIL_OUT/fw.status"
 cat "$HIL_OUT/fw.log"
 hil_log "$(wc -l <"$HIL_OUT/candump.log") frames recorded by candump"
-[ -s "$HIL_OUT/stats.json" ] || { hil_log "the firmware wrote no stats.json"; exit 1; }
+# A crash leaves no statistics: the checker looks at the bus and the exit status.
+[ "$scenario" = crash ] || [ -s "$HIL_OUT/stats.json" ] || { hil_log "the firmware wrote no stats.json"; exit 1; }
 # The verdict on the firmware's exit status is the checker's (a safe stop exits with 3).
 exit 0
