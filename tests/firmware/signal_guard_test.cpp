@@ -85,7 +85,11 @@ TEST(SignalGuard, EveryStopSignalSetsTheStopAndTheFirstOneNamesIt) {
       continue;
 #endif
     }
-    ASSERT_EQ(::raise(sig), 0) << signal_name(sig);  // delivered before raise returns
+    const int raised = ::raise(sig);  // delivered before raise returns
+#ifdef SSLBPINN_TEST_EMULATED
+    if (raised != 0 && sig >= SIGRTMIN) continue;  // nor deliver every one
+#endif
+    ASSERT_EQ(raised, 0) << signal_name(sig);
     EXPECT_TRUE(rq.stop.load()) << signal_name(sig);
     EXPECT_EQ(rq.signal.load(), sig) << signal_name(sig);
     EXPECT_FALSE(rq.reenable.load());

@@ -123,12 +123,14 @@ hil_candump_stop
 kill "$plant" 2>/dev/null || true
 wait "$plant" 2>/dev/null || true
 if [ -n "$monitor" ]; then
-  kill "$monitor"
+  kill "$monitor" 2>/dev/null || true
   wait "$monitor" 2>/dev/null || true
   cat "$HIL_OUT/link.log"
 fi
 if [ "$out" != "$HIL_OUT" ]; then
-  for f in "$out"/*; do [ -e "$f" ] && mv "$f" "$HIL_OUT/"; done
+  for f in "$out"/*; do
+    if [ -e "$f" ]; then mv "$f" "$HIL_OUT/"; fi
+  done
   rmdir "$out"
 fi
 echo "$rc" >"$HIL_OUT/fw.status"
