@@ -33,7 +33,8 @@ struct CrashSocket {
 };
 std::array<CrashSocket, SignalGuard::kMaxCrashSockets> g_crash_sockets{};
 std::atomic<std::size_t> g_crash_socket_count{0};
-std::atomic<bool> g_crash_started{false};
+enum CrashStop : int { kNotSent, kSending, kSent };
+std::atomic<int> g_crash_stop{kNotSent};
 
 // The dispositions before the guard, restored by its destructor.
 std::array<struct sigaction, NSIG> g_previous{};
@@ -70,11 +71,18 @@ void send_frame(int fd, const hal::CanFrame& f) noexcept {
 
 extern "C" void on_fatal_signal(int sig, siginfo_t*, void*) {
   const int saved_errno = errno;
-  // Only the first fault sends: a second thread crashing meanwhile just dies.
-  if (!g_crash_started.exchange(true)) {
+  int expected = kNotSent;
+  if (g_crash_stop.compare_exchange_strong(expected, kSending)) {
     const std::size_t n = g_crash_socket_count.load(std::memory_order_acquire);
     for (std::size_t s = 0; s < n; ++s)
       for (std::size_t i = 0; i < g_crash_sockets[s].count; ++i) send_frame(g_crash_sockets[s].fd, g_crash_sockets[s].frames[i]);
+    g_crash_stop.store(kSent);
+  } else {
+    // Another thread is sending: dying now would end the process before its last frame.
+    for (int waited = 0; waited < 100 && g_crash_stop.load() == kSending; ++waited) {
+      const timespec pause{0, 1'000'000};
+      ::nanosleep(&pause, nullptr);
+    }
   }
   struct sigaction dfl{};
   dfl.sa_handler = SIG_DFL;
@@ -161,7 +169,7 @@ std::vector<int> signals_with_role(SignalRole role) {
 SignalGuard::SignalGuard(LoopRequests& requests) {
   if (g_active.exchange(true)) throw std::logic_error("SignalGuard: another guard is installed");
   g_crash_socket_count.store(0);
-  g_crash_started.store(false);
+  g_crash_stop.store(kNotSent);
   g_requests.store(&requests, std::memory_order_release);
 
   stack_t ss{};

@@ -15,6 +15,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cstddef>
 #include <cstdlib>
@@ -22,7 +24,6 @@
 #include <functional>
 #include <ostream>
 #include <span>
-#include <algorithm>
 #include <string>
 #include <thread>
 #include <vector>
@@ -209,6 +210,23 @@ int recurse(int depth) {
   return recurse(depth + 1) + pad[0];
 }
 #pragma GCC diagnostic pop
+// Both crash together: one sends the frames, once; the other waits for it before the process dies.
+void two_threads_crash() {
+  std::atomic<bool> go{false};
+  std::thread a([&] {
+    while (!go.load()) {
+    }
+    null_write();
+  });
+  std::thread b([&] {
+    while (!go.load()) {
+    }
+    null_write();
+  });
+  go.store(true);
+  a.join();
+  b.join();
+}
 void bus_error() {
   const int fd = static_cast<int>(::syscall(SYS_memfd_create, "sslbpinn_sigbus", 0U));
   if (fd < 0 || ::ftruncate(fd, 4096) != 0) ::raise(SIGBUS);
@@ -322,6 +340,7 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(Crash{"null_write", SIGSEGV, null_write},
                       Crash{"stack_overflow", SIGSEGV, [] { (void)recurse(0); }},
                       Crash{"crash_in_another_thread", SIGSEGV, [] { std::thread(null_write).join(); }},
+                      Crash{"two_threads_at_once", SIGSEGV, two_threads_crash},
                       Crash{"truncated_mapping", SIGBUS, bus_error},
                       Crash{"divide_by_zero", SIGFPE, divide_by_zero},
                       Crash{"illegal_instruction", SIGILL, illegal_instruction},
