@@ -146,11 +146,12 @@ std::string describe(int status) {
   return "wait status " + std::to_string(status);
 }
 
-// The stop sequence ran to its end: exit 0, one stop by `sig` after the enable and no other
-// transition, the weights of this run (their tick count is the statistics') saved.
+// The stop sequence ran to its end: exit `code` (0, or 1 when the CSV was lost), one stop by `sig`
+// after the enable and no other transition, the weights of this run (their tick count is the
+// statistics') saved.
 void expect_stopped_by(int sig, int status, const json& stats, const Scratch& dir, const std::string& log,
-                       bool log_read = true) {
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << describe(status) << "\n" << log;
+                       bool log_read = true, int code = 0) {
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == code) << describe(status) << "\n" << log;
   ASSERT_TRUE(stats.is_object() && stats.contains("transitions") && stats.contains("ticks")) << "no statistics";
   const json& t = stats["transitions"];
   ASSERT_EQ(t.size(), 3U) << stats.dump(1);
@@ -227,30 +228,40 @@ TEST(FwSignals, SighupUnderNohupIsLeftIgnored) {
   expect_stopped_by(SIGTERM, status, json::parse(read_file(dir / "stats.json")), dir, fw.log());
 }
 
-// The statistics go to a FIFO that the test opens only after it has sent every stop and ignored
-// signal once the stop is under way: the process is blocked opening it, before the statistics and
-// the weights, while they arrive.
+// The CSV goes to a FIFO of one page that the test reads only after it has sent every stop and
+// ignored signal once the stop is under way: the telemetry writer is stuck on it, and the stop
+// sequence waits for it (up to its close timeout) before the statistics and the weights.
 TEST(FwSignals, SignalsDuringTheStopSequenceDoNotCutItShort) {
   Scratch dir;
-  ASSERT_EQ(::mkfifo((dir / "stats.json").c_str(), 0600), 0);
-  Fw fw(run_args(dir));
+  const std::string csv = dir / "trace.csv";
+  ASSERT_EQ(::mkfifo(csv.c_str(), 0600), 0);
+  const int reader = ::open(csv.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);  // before the writer opens it
+  ASSERT_GE(reader, 0);
+  (void)::fcntl(reader, F_SETPIPE_SZ, 4096);
+  std::vector<std::string> args = run_args(dir);
+  args.insert(args.end(), {"--csv", csv});
+  Fw fw(args);
   ASSERT_TRUE(fw.wait_for("enabling -> running")) << fw.log();
   fw.signal(SIGINT);
   ASSERT_TRUE(fw.wait_for("running -> safe-stop")) << fw.log();
   for (SignalRole role : {SignalRole::stop, SignalRole::ignore})
     for (int sig : signals_with_role(role)) fw.signal(sig);
-  std::string stats;
-  std::thread reader([&] { stats = read_file(dir / "stats.json"); });  // opening it lets the process go on
+  std::thread drain([reader] {
+    (void)::fcntl(reader, F_SETFL, 0);
+    char buf[65536];
+    while (::read(reader, buf, sizeof buf) > 0) {
+    }
+    ::close(reader);
+  });
   const int status = fw.finish();
-  // A process that died before it opened the FIFO leaves the reader waiting: let it go.
-  if (const int fd = ::open((dir / "stats.json").c_str(), O_WRONLY | O_NONBLOCK); fd >= 0) ::close(fd);
-  reader.join();
-  expect_stopped_by(SIGINT, status, json::parse(stats.empty() ? "{}" : stats), dir, fw.log());
+  drain.join();
+  expect_stopped_by(SIGINT, status, json::parse(read_file(dir / "stats.json")), dir, fw.log());
 }
 
 // `sslbpinn-fw ... 2>&1 | head -4` with the CSV on the same pipe: once the drives run nobody
 // reads. The status lines, the CSV rows, the stop's transition and the summary all meet a closed
-// pipe (EPIPE); the run goes on until the SIGINT and its stop sequence completes.
+// pipe (EPIPE); the run goes on until the SIGINT and its stop sequence completes. The lost CSV
+// makes the exit code 1.
 TEST(FwSignals, ALogPipeWithoutReaderNeitherKillsTheRunNorItsStop) {
   Scratch dir;
   std::vector<std::string> args = run_args(dir);
@@ -260,7 +271,7 @@ TEST(FwSignals, ALogPipeWithoutReaderNeitherKillsTheRunNorItsStop) {
   fw.close_output();
   fw.signal(SIGINT);
   const int status = fw.finish();
-  expect_stopped_by(SIGINT, status, json::parse(read_file(dir / "stats.json")), dir, fw.log(), false);
+  expect_stopped_by(SIGINT, status, json::parse(read_file(dir / "stats.json")), dir, fw.log(), false, 1);
 }
 
 }  // namespace
