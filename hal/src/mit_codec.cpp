@@ -39,7 +39,12 @@ std::string_view field_name(std::uint8_t field) noexcept {
 }
 
 int to_uint(double x, double lo, double hi, int bits) noexcept {
-  return static_cast<int>((x - lo) * static_cast<double>(full_scale(bits)) / (hi - lo));
+  const double max = static_cast<double>(full_scale(bits));
+  const double u = (x - lo) * max / (hi - lo);
+  // Held to [0, max] before the conversion: a NaN or out-of-range double to int is undefined.
+  if (!(u >= 0.0)) return 0;
+  if (u >= max) return full_scale(bits);
+  return static_cast<int>(u);
 }
 
 double to_float(int u, double lo, double hi, int bits) noexcept {

@@ -1,6 +1,5 @@
 // MIT-mode motor range presets, lookup by name and range validation.
 #include <array>
-#include <cmath>
 #include <cstdio>
 
 #include "sslbpinn/hal/mit_codec.hpp"
@@ -31,17 +30,20 @@ std::string validate_mit_limits(const MitLimits& l) {
     const char* lo_name;
     const char* hi_name;
     double lo, hi;
+    double bound_lo, bound_hi;  // lo and hi must lie in [bound_lo, bound_hi]
+    const char* unit;
   };
-  const std::array<Range, 5> ranges{{{"p_min", "p_max", l.p_min, l.p_max},
-                                     {"v_min", "v_max", l.v_min, l.v_max},
-                                     {"t_min", "t_max", l.t_min, l.t_max},
-                                     {"kp_min", "kp_max", l.kp_min, l.kp_max},
-                                     {"kd_min", "kd_max", l.kd_min, l.kd_max}}};
+  const std::array<Range, 5> ranges{{{"p_min", "p_max", l.p_min, l.p_max, -kMitMaxPosition, kMitMaxPosition, "rad"},
+                                     {"v_min", "v_max", l.v_min, l.v_max, -kMitMaxVelocity, kMitMaxVelocity, "rad/s"},
+                                     {"t_min", "t_max", l.t_min, l.t_max, -kMitMaxTorque, kMitMaxTorque, "N m"},
+                                     {"kp_min", "kp_max", l.kp_min, l.kp_max, 0.0, kMitMaxKp, "N m/rad"},
+                                     {"kd_min", "kd_max", l.kd_min, l.kd_max, 0.0, kMitMaxKd, "N m s/rad"}}};
   for (const Range& r : ranges) {
-    if (!std::isfinite(r.lo) || !std::isfinite(r.hi) || !(r.lo < r.hi)) {
-      std::array<char, 160> buf{};
-      std::snprintf(buf.data(), buf.size(), "%s = %g, %s = %g: both must be finite with %s < %s",
-                    r.lo_name, r.lo, r.hi_name, r.hi, r.lo_name, r.hi_name);
+    // Written so that NaN fails every comparison.
+    if (!(r.lo >= r.bound_lo && r.lo < r.hi && r.hi <= r.bound_hi)) {
+      std::array<char, 192> buf{};
+      std::snprintf(buf.data(), buf.size(), "%s = %g, %s = %g: allowed %g <= %s < %s <= %g [%s]", r.lo_name, r.lo,
+                    r.hi_name, r.hi, r.bound_lo, r.lo_name, r.hi_name, r.bound_hi, r.unit);
       return buf.data();
     }
   }

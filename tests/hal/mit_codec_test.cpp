@@ -318,10 +318,71 @@ TEST(MitLimitsPresets, ValidationNamesTheBadField) {
   EXPECT_EQ(validate_mit_limits(kAk80_9Limits), "");
   MitLimits l = kAk80_9Limits;
   l.t_min = 18.0;
-  EXPECT_EQ(validate_mit_limits(l), "t_min = 18, t_max = 18: both must be finite with t_min < t_max");
+  EXPECT_EQ(validate_mit_limits(l), "t_min = 18, t_max = 18: allowed -10000 <= t_min < t_max <= 10000 [N m]");
   l = kAk80_9Limits;
   l.kd_max = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_EQ(validate_mit_limits(l), "kd_min = 0, kd_max = nan: both must be finite with kd_min < kd_max");
+  EXPECT_EQ(validate_mit_limits(l), "kd_min = 0, kd_max = nan: allowed 0 <= kd_min < kd_max <= 100000 [N m s/rad]");
+}
+
+// Ranges whose fixed-point arithmetic overflows ((hi - lo) = inf gives inf / inf = NaN) or whose
+// values no drive has are refused, each naming its fields, values and bounds.
+TEST(MitLimitsPresets, HugeOrNegativeGainRangesAreRefused) {
+  struct Case {
+    MitLimits limits;
+    const char* message;
+  };
+  MitLimits huge_p = kAk80_9Limits, big_v = kAk80_9Limits, inf_t = kAk80_9Limits, neg_kp = kAk80_9Limits,
+            big_kd = kAk80_9Limits;
+  huge_p.p_min = -1e308;
+  huge_p.p_max = 1e308;
+  big_v.v_max = 10000.5;
+  inf_t.t_min = -std::numeric_limits<double>::infinity();
+  neg_kp.kp_min = -1.0;
+  big_kd.kd_max = 2e5;
+  const Case cases[] = {
+      {huge_p, "p_min = -1e+308, p_max = 1e+308: allowed -10000 <= p_min < p_max <= 10000 [rad]"},
+      {big_v, "v_min = -50, v_max = 10000.5: allowed -10000 <= v_min < v_max <= 10000 [rad/s]"},
+      {inf_t, "t_min = -inf, t_max = 18: allowed -10000 <= t_min < t_max <= 10000 [N m]"},
+      {neg_kp, "kp_min = -1, kp_max = 500: allowed 0 <= kp_min < kp_max <= 100000 [N m/rad]"},
+      {big_kd, "kd_min = 0, kd_max = 200000: allowed 0 <= kd_min < kd_max <= 100000 [N m s/rad]"},
+  };
+  for (const Case& c : cases) EXPECT_EQ(validate_mit_limits(c.limits), c.message);
+  MitLimits edge{-1e4, 1e4, -1e4, 1e4, -1e4, 1e4, 0.0, 1e5, 0.0, 1e5};
+  EXPECT_EQ(validate_mit_limits(edge), "");
+}
+
+// to_uint never converts a NaN or out-of-range double to int (undefined behaviour): whatever the
+// arguments, the result lies in [0, 2^bits - 1], and NaN gives 0.
+TEST(MitCodec, ToUintIsHeldToTheIntegerRangeOutsideItsPrecondition) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(mit::to_uint(100.0, -12.5, 12.5, 16), 0xFFFF);  // the formula gives 294907
+  EXPECT_EQ(mit::to_uint(-100.0, -12.5, 12.5, 16), 0);
+  EXPECT_EQ(mit::to_uint(1e300, -1.0, 1.0, 12), 0xFFF);     // 1e300 * 4095 / 2: beyond int
+  EXPECT_EQ(mit::to_uint(-1e300, -1.0, 1.0, 12), 0);
+  EXPECT_EQ(mit::to_uint(nan, -12.5, 12.5, 16), 0);
+  EXPECT_EQ(mit::to_uint(inf, -12.5, 12.5, 16), 0xFFFF);
+  // +-1e308 ranges: hi - lo = inf; at x = hi the formula is inf / inf = NaN.
+  EXPECT_EQ(mit::to_uint(1e308, -1e308, 1e308, 16), 0);
+  EXPECT_EQ(mit::to_uint(0.0, -1e308, 1e308, 16), 0);
+  EXPECT_EQ(mit::to_uint(0.0, 0.0, nan, 12), 0);
+  // Inside the precondition the reference rule is unchanged: (5 + 25) * 4095 / 50 = 2457.
+  EXPECT_EQ(mit::to_uint(5.0, -25.0, 25.0, 12), 2457);
+  EXPECT_EQ(mit::to_uint(12.5, -12.5, 12.5, 16), 0xFFFF);
+}
+
+// The codec run with ranges validation refuses still writes bounded integers (no UB for UBSan to
+// find), and a NaN reply value still packs to the range's minimum.
+TEST(MitCodec, RefusedRangesStillGiveBoundedFrames) {
+  const MitLimits huge{-1e308, 1e308, -1e308, 1e308, -1e308, 1e308, 0.0, 1e308, 0.0, 1e308};
+  ASSERT_NE(validate_mit_limits(huge), "");
+  CanFrame f;
+  const mit::EncodeResult r = mit::encode_command(1, {1e308, -1e308, 1e308, 0.0, 5.0}, huge, f);
+  EXPECT_TRUE(r.ok());
+  // p = p_max and t = 5: inf / inf -> 0; v = v_min -> 0; kp = kp_max: 1e308 * 4095 = inf -> 4095 -> 4094.
+  EXPECT_EQ(bytes_of(f), (Bytes{0x00, 0x00, 0x00, 0x0F, 0xFE, 0x00, 0x00, 0x00}));
+  const CanFrame reply = mit::encode_reply(0, MitReply{1, std::nan(""), 1e308, -1e308, false, 0, 0}, huge, false);
+  for (int i = 1; i < 6; ++i) EXPECT_EQ(reply.raw.data[i], 0) << i;
 }
 
 }  // namespace

@@ -466,7 +466,7 @@ TEST(MitDriverConfig, ValidationNamesFieldValueAndRange) {
   c = two_joint_config();
   c.joints[1].mit_limits.v_max = -60.0;
   EXPECT_EQ(MotorDriver::validate(c),
-            "joints[1].mit_limits: v_min = -50, v_max = -60: both must be finite with v_min < v_max");
+            "joints[1].mit_limits: v_min = -50, v_max = -60: allowed -10000 <= v_min < v_max <= 10000 [rad/s]");
   c = two_joint_config();
   c.joints[0].torque_limit = std::numeric_limits<double>::quiet_NaN();
   const Result<MotorDriver> r = MotorDriver::create(link.host(), c);

@@ -33,7 +33,15 @@ struct MitPreset {
 [[nodiscard]] std::span<const MitPreset> mit_presets() noexcept;
 // Exact, case-sensitive name ("AK80-9"); the error lists the known names.
 [[nodiscard]] Result<MitLimits> find_mit_preset(std::string_view name);
-// Empty when every range is finite with min < max; otherwise names the first bad field and values.
+// Bounds of the ranges validate_mit_limits accepts: far beyond any drive, and small enough that
+// the fixed-point arithmetic stays finite.
+inline constexpr double kMitMaxPosition = 1e4;  // |p_min|, |p_max| [rad]
+inline constexpr double kMitMaxVelocity = 1e4;  // |v_min|, |v_max| [rad/s]
+inline constexpr double kMitMaxTorque = 1e4;    // |t_min|, |t_max| [N m]
+inline constexpr double kMitMaxKp = 1e5;        // kp in [0, kMitMaxKp] [N m/rad]
+inline constexpr double kMitMaxKd = 1e5;        // kd in [0, kMitMaxKd] [N m s/rad]
+// Empty when every range lies within its bounds above with min < max; otherwise names the first
+// bad field, its values and the allowed range.
 [[nodiscard]] std::string validate_mit_limits(const MitLimits& limits);
 
 // A command in drive units (motor side). Pure torque control is kp = kd = 0.
@@ -72,7 +80,8 @@ inline constexpr std::uint8_t kFieldT = 1U << 4U;
 [[nodiscard]] std::string_view field_name(std::uint8_t field) noexcept;
 
 // The reference rule, computed in double: (int)((x - lo) * ((1 << bits) - 1) / (hi - lo)),
-// truncating. Precondition: lo <= x <= hi (callers clamp first).
+// truncating, for lo <= x <= hi (callers clamp first). Outside that, and for NaN, the result is
+// held to [0, (1 << bits) - 1] (NaN gives 0) rather than converting an out-of-range double.
 [[nodiscard]] int to_uint(double x, double lo, double hi, int bits) noexcept;
 [[nodiscard]] double to_float(int u, double lo, double hi, int bits) noexcept;
 // One step of the fixed-point scale: (hi - lo) / ((1 << bits) - 1).
