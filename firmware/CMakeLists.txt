@@ -5,6 +5,7 @@ find_package(nlohmann_json REQUIRED)
 add_library(sslbpinn_config STATIC
   src/config_error.cpp
   src/controller_toml.cpp
+  src/value_range.cpp
   src/weights_file.cpp
   src/output_file.cpp
   src/process_lock.cpp)

@@ -28,12 +28,13 @@ using detail::TableReader;
   throw ConfigError(file, key, format_double(v), allowed);
 }
 
-void require(bool ok, const std::string& file, const char* key, double v, const char* allowed) {
-  if (!ok) bad(file, key, v, allowed);
-}
-
-bool finite_nonnegative(double v) { return std::isfinite(v) && v >= 0.0; }
-bool finite_positive(double v) { return std::isfinite(v) && v > 0.0; }
+// The plant's parameters: beyond any arm, small enough that M, C, F, G stay finite.
+constexpr ValueRange kInertiaRange{0.0, 1e4, true, "kg m^2"};
+constexpr ValueRange kCouplingRange{0.0, 1e4, false, "kg m^2"};
+constexpr ValueRange kViscousRange{0.0, 1e4, false, "N m s/rad"};
+constexpr ValueRange kCoulombRange{0.0, 1e4, false, "N m"};
+constexpr ValueRange kGravityRange{-1e4, 1e4, false, "N m"};
+constexpr ValueRange kAverageWindowRange{0.0, 10.0, true, "s"};
 
 }  // namespace
 
@@ -203,37 +204,33 @@ void validate(const RuntimeConfig& c, const std::string& source) {
     bad(source, issue.field, issue.value, issue.allowed);
 
   const sim::TwoLinkParameters& p = c.plant;
-  const char* const nonneg = "a finite number >= 0";
-  require(finite_positive(p.p1), source, "plant.p1", p.p1, "a finite number > 0");
-  require(finite_positive(p.p2), source, "plant.p2", p.p2, "a finite number > 0");
-  require(finite_nonnegative(p.p3), source, "plant.p3", p.p3, nonneg);
+  check_range(kInertiaRange, p.p1, source, "plant.p1");
+  check_range(kInertiaRange, p.p2, source, "plant.p2");
+  check_range(kCouplingRange, p.p3, source, "plant.p3");
   // det M(q) = p1 p2 - p2^2 - p3^2 cos^2 q2: positive for every q iff p3^2 < p2 (p1 - p2).
   if (!(p.p3 * p.p3 < p.p2 * (p.p1 - p.p2)))
     bad(source, "plant.p3", p.p3,
         "p3^2 < p2 (p1 - p2) = " + format_double(p.p2 * (p.p1 - p.p2)) + " (M(q) positive definite)");
-  require(finite_nonnegative(p.fd1), source, "plant.fd1", p.fd1, nonneg);
-  require(finite_nonnegative(p.fd2), source, "plant.fd2", p.fd2, nonneg);
-  require(finite_nonnegative(p.fs1), source, "plant.fs1", p.fs1, nonneg);
-  require(finite_nonnegative(p.fs2), source, "plant.fs2", p.fs2, nonneg);
-  require(std::isfinite(p.g1), source, "plant.g1", p.g1, "a finite number");
-  require(std::isfinite(p.g2), source, "plant.g2", p.g2, "a finite number");
+  check_range(kViscousRange, p.fd1, source, "plant.fd1");
+  check_range(kViscousRange, p.fd2, source, "plant.fd2");
+  check_range(kCoulombRange, p.fs1, source, "plant.fs1");
+  check_range(kCoulombRange, p.fs2, source, "plant.fs2");
+  check_range(kGravityRange, p.g1, source, "plant.g1");
+  check_range(kGravityRange, p.g2, source, "plant.g2");
 
   const SimulationOptions& s = c.simulation;
-  require(finite_positive(s.duration), source, "simulation.duration", s.duration, "a finite number > 0 [s]");
-  require(finite_positive(s.rate) && s.rate <= 1e6, source, "simulation.rate", s.rate,
-          "a number in (0, 1e6] [Hz]");
+  check_range(kSimDurationRange, s.duration, source, "simulation.duration");
+  check_range(kSimRateRange, s.rate, source, "simulation.rate");
   if (!(s.duration * s.rate >= 1.0 && s.duration * s.rate <= 1e9))
     bad(source, "simulation.duration", s.duration,
         "duration * rate in [1, 1e9] ticks (rate " + format_double(s.rate) + " Hz)");
-  require(std::isfinite(s.snr_db), source, "simulation.snr_db", s.snr_db, "a finite number [dB]");
+  check_range(kSnrDbRange, s.snr_db, source, "simulation.snr_db");
   if (s.plant_substeps < 1 || s.plant_substeps > 1000)
     bad(source, "simulation.plant_substeps", s.plant_substeps, "an integer in [1, 1000]");
-  for (double v : s.q0) require(std::isfinite(v), source, "simulation.q0", v, "finite numbers [rad]");
-  for (double v : s.qd0) require(std::isfinite(v), source, "simulation.qd0", v, "finite numbers [rad/s]");
-  require(finite_positive(s.qdd_average_window), source, "simulation.qdd_average_window",
-          s.qdd_average_window, "a finite number > 0 [s]");
-  require(finite_nonnegative(s.weight_init_bound), source, "simulation.weight_init_bound",
-          s.weight_init_bound, nonneg);
+  for (double v : s.q0) check_range(kAngleRange, v, source, "simulation.q0");
+  for (double v : s.qd0) check_range(kAngularVelocityRange, v, source, "simulation.qd0");
+  check_range(kAverageWindowRange, s.qdd_average_window, source, "simulation.qdd_average_window");
+  check_range(kWeightInitBoundRange, s.weight_init_bound, source, "simulation.weight_init_bound");
 }
 
 }  // namespace sslbpinn::firmware

@@ -186,14 +186,12 @@ FwConfig load_fw_config(const std::filesystem::path& file) {
 void validate(const FwConfig& c, const std::string& source) {
   validate(c.runtime, source);
   const LoopConfig& l = c.loop;
-  require(std::isfinite(l.rate) && l.rate >= 1.0 && l.rate <= 20000.0, source, "loop.rate", l.rate,
-          "a number in [1, 20000] [Hz]");
+  check_range(kLoopRateRange, l.rate, source, "loop.rate");
   if (l.priority < 0 || l.priority > 99) bad(source, "loop.priority", l.priority, "an integer in [0, 99]");
   if (l.cpu < -1 || l.cpu > 1023) bad(source, "loop.cpu", l.cpu, "an integer in [-1, 1023]");
   require(std::isfinite(l.read_timeout) && l.read_timeout >= 0.0 && l.read_timeout <= 0.9, source,
           "loop.read_timeout", l.read_timeout, "a number in [0, 0.9] (fraction of the period)");
-  require(std::isfinite(l.duration) && l.duration >= 0.0 && l.duration <= 1e7, source, "loop.duration",
-          l.duration, "a number in [0, 1e7] [s] (0 = until SIGINT/SIGTERM)");
+  check_range(kLoopDurationRange, l.duration, source, "loop.duration");
 
   const BusConfig& b = c.bus;
   if (b.interface.empty() || b.interface.size() > 15)
@@ -207,14 +205,13 @@ void validate(const FwConfig& c, const std::string& source) {
     if (j > 0 && jc.name == c.joints[0].name)
       throw ConfigError(source, k + "name", '"' + jc.name + '"', "a name no other joint has");
     require(jc.sign == 1.0 || jc.sign == -1.0, source, k + "sign", jc.sign, "1 or -1");
-    require(finite_positive(jc.gear_ratio), source, k + "gear_ratio", jc.gear_ratio, "a finite number > 0");
-    require(std::isfinite(jc.zero_offset), source, k + "zero_offset", jc.zero_offset, "a finite number [rad]");
-    require(finite_positive(jc.torque_max), source, k + "torque_max", jc.torque_max, "a finite number > 0 [N m]");
-    require(finite_positive(jc.velocity_max), source, k + "velocity_max", jc.velocity_max,
-            "a finite number > 0 [rad/s]");
-    require(std::isfinite(jc.position_min), source, k + "position_min", jc.position_min, "a finite number [rad]");
-    require(std::isfinite(jc.position_max) && jc.position_max > jc.position_min, source, k + "position_max",
-            jc.position_max, "a finite number > position_min = " + format_double(jc.position_min) + " [rad]");
+    check_range(kGearRatioRange, jc.gear_ratio, source, k + "gear_ratio");
+    check_range(kAngleRange, jc.zero_offset, source, k + "zero_offset");
+    check_range(kJointTorqueRange, jc.torque_max, source, k + "torque_max");
+    check_range(kJointVelocityRange, jc.velocity_max, source, k + "velocity_max");
+    check_range(kAngleRange, jc.position_min, source, k + "position_min");
+    require(jc.position_max > jc.position_min && jc.position_max <= kAngleRange.hi, source, k + "position_max",
+            jc.position_max, "a number > position_min = " + format_double(jc.position_min) + " and <= 1e4 [rad]");
     require(std::isfinite(jc.tracking_error_max) && jc.tracking_error_max >= 0.0 && jc.tracking_error_max <= 100.0,
             source, k + "tracking_error_max", jc.tracking_error_max, "a number in [0, 100] [rad] (0 = no check)");
     if (const std::string e = hal::validate_mit_limits(jc.limits); !e.empty())
@@ -257,8 +254,7 @@ void validate(const FwConfig& c, const std::string& source) {
   require(finite_positive(s.disable_timeout) && s.disable_timeout <= 10.0, source, "safety.disable_timeout",
           s.disable_timeout, "a number in (0, 10] [s]");
   if (c.telemetry.decimation < 1) bad(source, "telemetry.decimation", c.telemetry.decimation, "an integer in [1, 1000000]");
-  require(std::isfinite(c.weights.init_bound) && c.weights.init_bound >= 0.0, source, "weights.init_bound",
-          c.weights.init_bound, "a finite number >= 0");
+  check_range(kWeightInitBoundRange, c.weights.init_bound, source, "weights.init_bound");
 }
 
 std::int64_t feedback_max_age_ns(const FwConfig& c) noexcept {

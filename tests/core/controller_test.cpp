@@ -167,7 +167,19 @@ TEST(ControllerConfig, ValidationNamesTheFieldValueAndRange) {
   ASSERT_TRUE(i);
   EXPECT_STREQ(i.field, "gains.k1");
   EXPECT_EQ(i.value, -2.0);
-  EXPECT_STREQ(i.allowed, "a finite number > 0");
+  EXPECT_STREQ(i.allowed, "a number in (0, 1e6]");
+  cfg = {};
+  cfg.gains.gamma_C = 1e308;  // finite, but tau and the update laws overflow with it
+  i = core::validate(cfg);
+  ASSERT_TRUE(i);
+  EXPECT_STREQ(i.field, "gains.gamma_C");
+  EXPECT_EQ(i.value, 1e308);
+  EXPECT_STREQ(i.allowed, "a number in [0, 1e6]");
+  cfg = {};
+  cfg.gains.k2 = 1e6;  // the bound itself is allowed
+  EXPECT_FALSE(core::validate(cfg));
+  cfg.gains.xi(0) = 1001.0;
+  EXPECT_STREQ(core::validate(cfg).allowed, "numbers in (0, 1e3]");
   cfg = {};
   cfg.bound_C.theta_bar = std::nan("");
   i = core::validate(cfg);

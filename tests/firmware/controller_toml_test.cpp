@@ -142,17 +142,17 @@ TEST(ControllerToml, UnknownTableIsRejected) {
 }
 
 TEST(ControllerToml, NegativeGainNamesKeyValueAndRange) {
-  expect_contains(error_of("[gains]\nk1 = -1.5\n"), {"bad.toml", "gains.k1", "-1.5", "> 0"});
-  expect_contains(error_of("[gains]\ngamma_C = -2\n"), {"gains.gamma_C", "-2", ">= 0"});
-  expect_contains(error_of("[projection]\ntheta_bar_F = 0\n"), {"projection.theta_bar_F", "0", "> 0"});
+  expect_contains(error_of("[gains]\nk1 = -1.5\n"), {"bad.toml", "gains.k1", "-1.5", "a number in (0, 1e6]"});
+  expect_contains(error_of("[gains]\ngamma_C = -2\n"), {"gains.gamma_C", "-2", "a number in [0, 1e6]"});
+  expect_contains(error_of("[projection]\ntheta_bar_F = 0\n"), {"projection.theta_bar_F", "0", "a number in (0, 1e6]"});
   expect_contains(error_of("[projection]\nmargin = 1.0\n"), {"projection.margin", "1", "(0, 1)"});
 }
 
 TEST(ControllerToml, NanAndInfinityAreRejected) {
-  expect_contains(error_of("[gains]\nalpha = nan\n"), {"gains.alpha", "nan", "finite"});
-  expect_contains(error_of("[plant]\nfd1 = inf\n"), {"plant.fd1", "inf", "finite"});
-  expect_contains(error_of("[simulation]\nduration = nan\n"), {"simulation.duration", "nan", "> 0"});
-  expect_contains(error_of("[gains]\nxi = [0.4, nan]\n"), {"gains.xi", "nan", "> 0"});
+  expect_contains(error_of("[gains]\nalpha = nan\n"), {"gains.alpha", "nan", "a number in (0, 1e6]"});
+  expect_contains(error_of("[plant]\nfd1 = inf\n"), {"plant.fd1", "inf", "a number in [0, 10000] [N m s/rad]"});
+  expect_contains(error_of("[simulation]\nduration = nan\n"), {"simulation.duration", "nan", "a number in (0, 1e7] [s]"});
+  expect_contains(error_of("[gains]\nxi = [0.4, nan]\n"), {"gains.xi", "nan", "numbers in (0, 1e3]"});
 }
 
 TEST(ControllerToml, WrongTypeNamesTheExpectedType) {
@@ -170,15 +170,15 @@ TEST(ControllerToml, WrongTypeNamesTheExpectedType) {
 TEST(ControllerToml, PlantMustGiveAPositiveDefiniteInertia) {
   // p2 (p1 - p2) = 0.196 * 3.277 = 0.642: p3 = 0.9 makes det M < 0 at q2 = 0.
   expect_contains(error_of("[plant]\np3 = 0.9\n"), {"plant.p3", "0.9", "p3^2 < p2 (p1 - p2)", "positive definite"});
-  expect_contains(error_of("[plant]\np2 = -0.1\n"), {"plant.p2", "-0.1", "> 0"});
-  expect_contains(error_of("[plant]\nfs2 = -1\n"), {"plant.fs2", "-1", ">= 0"});
+  expect_contains(error_of("[plant]\np2 = -0.1\n"), {"plant.p2", "-0.1", "a number in (0, 10000] [kg m^2]"});
+  expect_contains(error_of("[plant]\nfs2 = -1\n"), {"plant.fs2", "-1", "a number in [0, 10000] [N m]"});
   EXPECT_NO_THROW((void)parse_config("[plant]\np3 = 0.8\n", "ok.toml"));
 }
 
 TEST(ControllerToml, SimulationRanges) {
   expect_contains(error_of("[simulation]\nrate = -1000\n"), {"simulation.rate", "-1000", "(0, 1e6]"});
   expect_contains(error_of("[simulation]\nduration = 0.0001\n"), {"simulation.duration", "1e-04", "[1, 1e9] ticks"});
-  expect_contains(error_of("[simulation]\nqdd_average_window = 0\n"), {"simulation.qdd_average_window", "> 0"});
+  expect_contains(error_of("[simulation]\nqdd_average_window = 0\n"), {"simulation.qdd_average_window", "0", "a number in (0, 10] [s]"});
   expect_contains(error_of("[simulation]\nq0 = [0.1]\n"), {"simulation.q0", "[0.1]", "an array of 2 numbers"});
 }
 
@@ -201,8 +201,8 @@ TEST(ControllerToml, ErrorCarriesItsParts) {
     EXPECT_EQ(e.file(), "x.toml");
     EXPECT_EQ(e.key(), "gains.k4");
     EXPECT_EQ(e.value(), "-0.3");
-    EXPECT_EQ(e.allowed(), "a finite number >= 0");
-    EXPECT_STREQ(e.what(), "x.toml: gains.k4 = -0.3; allowed: a finite number >= 0");
+    EXPECT_EQ(e.allowed(), "a number in [0, 1e6]");
+    EXPECT_STREQ(e.what(), "x.toml: gains.k4 = -0.3; allowed: a number in [0, 1e6]");
   }
 }
 

@@ -89,12 +89,12 @@ TEST(FwConfig, BadValuesNameKeyValueAndRange) {
       {"[safety]\noverrun_window = 0.0\n", "safety.overrun_window", "0", "(0, 3600]"},
       {"[safety]\nenable_timeout = 20.0\n", "safety.enable_timeout", "20", "(0, 10]"},
       {"[telemetry]\ndecimation = 0\n", "telemetry.decimation", "0", "[1, 1000000]"},
-      {"[weights]\ninit_bound = -1.0\n", "weights.init_bound", "-1", ">= 0"},
+      {"[weights]\ninit_bound = -1.0\n", "weights.init_bound", "-1", "a number in [0, 1e6]"},
       {"[[joints]]\nname = \"a\"\n", "joints", "1 [[joints]] tables", "exactly 2"},
-      {std::string(kTwoJoints) + "torque_max = 0.0\n", "joints[1].torque_max", "0", "> 0"},
-      {std::string(kTwoJoints) + "velocity_max = inf\n", "joints[1].velocity_max", "inf", "> 0"},
+      {std::string(kTwoJoints) + "torque_max = 0.0\n", "joints[1].torque_max", "0", "a number in (0, 1e6] [N m]"},
+      {std::string(kTwoJoints) + "velocity_max = inf\n", "joints[1].velocity_max", "inf", "a number in (0, 10000] [rad/s]"},
       {std::string(kTwoJoints) + "sign = 2.0\n", "joints[1].sign", "2", "1 or -1"},
-      {std::string(kTwoJoints) + "gear_ratio = -9.0\n", "joints[1].gear_ratio", "-9", "> 0"},
+      {std::string(kTwoJoints) + "gear_ratio = -9.0\n", "joints[1].gear_ratio", "-9", "a number in [0.001, 10000]"},
       {std::string(kTwoJoints) + "position_max = -4.0\n", "joints[1].position_max", "-4", "> position_min"},
       {std::string(kTwoJoints) + "protocol = \"canopen\"\n", "joints[1].protocol", "\"canopen\"", "\"mit\""},
       {std::string(kTwoJoints) + "protocol = \"odrive\"\n", "joints[1].protocol", "odrive", "joints[0]"},
@@ -115,3 +115,48 @@ TEST(FwConfig, BadValuesNameKeyValueAndRange) {
     EXPECT_NE(std::string(e.what()).find(c.key), std::string::npos) << e.what();
   }
 }
+
+// Finite but absurd values (and NaN) are refused before the run, each with its key and range.
+TEST(FwConfig, HugeAndNonFiniteValuesNameKeyValueAndRange) {
+  struct Case {
+    std::string text, key, value, allowed;
+  };
+  const Case cases[] = {
+      {"[loop]\nrate = nan\n", "loop.rate", "nan", "a number in [1, 20000] [Hz]"},
+      {"[loop]\nduration = 1e308\n", "loop.duration", "1e+308", "a number in [0, 1e7] [s] (0 = until SIGINT/SIGTERM)"},
+      {"[weights]\ninit_bound = 1e308\n", "weights.init_bound", "1e+308", "a number in [0, 1e6]"},
+      {std::string(kTwoJoints) + "zero_offset = 1e308\n", "joints[1].zero_offset", "1e+308",
+       "a number in [-10000, 10000] [rad]"},
+      {std::string(kTwoJoints) + "gear_ratio = 1e-9\n", "joints[1].gear_ratio", "1e-09", "a number in [0.001, 10000]"},
+      {std::string(kTwoJoints) + "torque_max = 1e308\n", "joints[1].torque_max", "1e+308", "a number in (0, 1e6] [N m]"},
+      {std::string(kTwoJoints) + "position_min = -1e5\n", "joints[1].position_min", "-1e+05",
+       "a number in [-10000, 10000] [rad]"},
+      {std::string(kTwoJoints) + "position_max = 2e4\n", "joints[1].position_max", "20000",
+       "a number > position_min = -3.2 and <= 1e4 [rad]"},
+      {std::string(kTwoJoints) + "[joints.ranges]\np_min = -1e308\np_max = 1e308\n", "joints[1].ranges", "custom",
+       "p_min = -1e+308, p_max = 1e+308: allowed -10000 <= p_min < p_max <= 10000 [rad]"},
+      {"[simulation]\nsnr_db = -1000\n", "simulation.snr_db", "-1000", "a number in [0, 200] [dB]"},
+      {"[simulation]\nqdd_average_window = 1e308\n", "simulation.qdd_average_window", "1e+308",
+       "a number in (0, 10] [s]"},
+      {"[simulation]\nq0 = [1e308, 0.0]\n", "simulation.q0", "1e+308", "a number in [-10000, 10000] [rad]"},
+      {"[simulation]\nqd0 = [0.0, -2e4]\n", "simulation.qd0", "-20000", "a number in [-10000, 10000] [rad/s]"},
+      {"[plant]\np1 = 1e308\n", "plant.p1", "1e+308", "a number in (0, 10000] [kg m^2]"},
+      {"[plant]\ng2 = -1e308\n", "plant.g2", "-1e+308", "a number in [-10000, 10000] [N m]"},
+      {"[gains]\nk1 = 1e308\n", "gains.k1", "1e+308", "a number in (0, 1e6]"},
+      {"[gains]\ngamma1 = 1e7\n", "gains.gamma1", "1e+07", "a number in [0, 1e6]"},
+      {"[projection]\ntheta_bar_M = 1e308\n", "projection.theta_bar_M", "1e+308", "a number in (0, 1e6]"},
+      {"[options]\nsign_epsilon = 1e308\n", "options.sign_epsilon", "1e+308", "a number in (0, 1e3]"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.text);
+    const fw::ConfigError e = refused(c.text);
+    EXPECT_EQ(e.key(), c.key);
+    EXPECT_EQ(e.value(), c.value);
+    EXPECT_EQ(e.allowed(), c.allowed);
+    EXPECT_EQ(std::string(e.what()), "bad.toml: " + c.key + " = " + c.value + "; allowed: " + c.allowed);
+  }
+  // The bounds themselves are allowed.
+  EXPECT_NO_THROW((void)fw::parse_fw_config(
+      "[gains]\nk1 = 1e6\n[simulation]\nsnr_db = 200\nqdd_average_window = 10\n[weights]\ninit_bound = 0\n", "ok.toml"));
+}
+

@@ -159,7 +159,7 @@ TEST(SimCli, BadInputStopsWithCodeTwoAndSaysWhy) {
   expect_bad({"--frobnicate"}, {"frobnicate"});
   expect_bad({"--config", "/nonexistent/c.toml"}, {"/nonexistent/c.toml", "does not exist"});
   const std::string cfg = dir.write("c.toml", "[gains]\nk2 = -0.5\n").string();
-  expect_bad({"--config", cfg}, {cfg.c_str(), "gains.k2", "-0.5", ">= 0"});
+  expect_bad({"--config", cfg}, {cfg.c_str(), "gains.k2", "-0.5", "a number in [0, 1e6]"});
   const std::string w = dir.write("w.toml", "[weights]\nM = [1.0]\nC = [1.0]\nF = [1.0]\n").string();
   expect_bad({"--weights-in", w}, {w.c_str(), "weights.M", "1 values", "exactly 165"});
   expect_bad({"--csv", "/nonexistent/dir/t.csv"}, {"--csv", "/nonexistent/dir"});

@@ -76,33 +76,42 @@ struct ConfigIssue {
   [[nodiscard]] explicit operator bool() const noexcept { return field != nullptr; }
 };
 
+// Upper bounds of the gains and bounds validate accepts: orders of magnitude beyond any tuning,
+// low enough that tau and the update laws stay finite (gains multiply each other and |theta|).
+inline constexpr double kMaxGain = 1e6;        // alpha, k1..k4, gamma_*, gamma1..gamma4
+inline constexpr double kMaxThetaBar = 1e6;    // projection.theta_bar_*
+inline constexpr double kMaxXi = 1e3;          // gains.xi entries (their square enters s)
+inline constexpr double kMaxSignEpsilon = 1e3; // options.sign_epsilon
+
 template <int N>
 [[nodiscard]] inline ConfigIssue validate(const ControllerConfig<N>& c) noexcept {
-  const auto positive = [](const char* f, double v) -> ConfigIssue {
-    if (!(std::isfinite(v) && v > 0.0)) return {f, v, "a finite number > 0"};
+  // Written so that NaN fails every comparison.
+  const auto positive = [](const char* f, double v, double max, const char* allowed) -> ConfigIssue {
+    if (!(v > 0.0 && v <= max)) return {f, v, allowed};
     return {};
   };
   const auto nonnegative = [](const char* f, double v) -> ConfigIssue {
-    if (!(std::isfinite(v) && v >= 0.0)) return {f, v, "a finite number >= 0"};
+    if (!(v >= 0.0 && v <= kMaxGain)) return {f, v, "a number in [0, 1e6]"};
     return {};
   };
+  const char* const gain = "a number in (0, 1e6]";
   const Gains<N>& g = c.gains;
   const ConfigIssue checks[] = {
-      positive("gains.alpha", g.alpha), positive("gains.k1", g.k1), nonnegative("gains.k2", g.k2),
-      nonnegative("gains.k3", g.k3), nonnegative("gains.k4", g.k4),
+      positive("gains.alpha", g.alpha, kMaxGain, gain), positive("gains.k1", g.k1, kMaxGain, gain),
+      nonnegative("gains.k2", g.k2), nonnegative("gains.k3", g.k3), nonnegative("gains.k4", g.k4),
       nonnegative("gains.gamma_M", g.gamma_M), nonnegative("gains.gamma_C", g.gamma_C),
       nonnegative("gains.gamma_F", g.gamma_F), nonnegative("gains.gamma_G", g.gamma_G),
       nonnegative("gains.gamma1", g.gamma1), nonnegative("gains.gamma2", g.gamma2),
       nonnegative("gains.gamma3", g.gamma3), nonnegative("gains.gamma4", g.gamma4),
-      positive("projection.theta_bar_M", c.bound_M.theta_bar),
-      positive("projection.theta_bar_C", c.bound_C.theta_bar),
-      positive("projection.theta_bar_F", c.bound_F.theta_bar),
-      positive("projection.theta_bar_G", c.bound_G.theta_bar),
-      positive("options.sign_epsilon", c.sign_epsilon)};
+      positive("projection.theta_bar_M", c.bound_M.theta_bar, kMaxThetaBar, gain),
+      positive("projection.theta_bar_C", c.bound_C.theta_bar, kMaxThetaBar, gain),
+      positive("projection.theta_bar_F", c.bound_F.theta_bar, kMaxThetaBar, gain),
+      positive("projection.theta_bar_G", c.bound_G.theta_bar, kMaxThetaBar, gain),
+      positive("options.sign_epsilon", c.sign_epsilon, kMaxSignEpsilon, "a number in (0, 1e3]")};
   for (const ConfigIssue& i : checks)
     if (i) return i;
   for (int i = 0; i < N; ++i)
-    if (!(std::isfinite(g.xi(i)) && g.xi(i) > 0.0)) return {"gains.xi", g.xi(i), "finite numbers > 0"};
+    if (!(g.xi(i) > 0.0 && g.xi(i) <= kMaxXi)) return {"gains.xi", g.xi(i), "numbers in (0, 1e3]"};
   const ProjectionBound* bounds[] = {&c.bound_M, &c.bound_C, &c.bound_F, &c.bound_G};
   for (const ProjectionBound* b : bounds)
     if (!(b->margin > 0.0 && b->margin < 1.0))

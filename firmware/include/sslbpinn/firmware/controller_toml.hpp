@@ -21,9 +21,20 @@
 
 #include "sslbpinn/core/controller_config.hpp"
 #include "sslbpinn/firmware/config_error.hpp"
+#include "sslbpinn/firmware/value_range.hpp"
 #include "sslbpinn/sim_hal/two_link_arm.hpp"
 
 namespace sslbpinn::firmware {
+
+// Ranges of the keys that command-line flags also set (sslbpinn-sim, sslbpinn-fw's [simulation]),
+// and of the joint angles and velocities everywhere (q0, qd0, joint limits).
+inline constexpr ValueRange kSimDurationRange{0.0, 1e7, true, "s"};
+inline constexpr ValueRange kSimRateRange{0.0, 1e6, true, "Hz"};
+inline constexpr ValueRange kSnrDbRange{0.0, 200.0, false, "dB"};
+inline constexpr ValueRange kAngleRange{-1e4, 1e4, false, "rad"};
+inline constexpr ValueRange kAngularVelocityRange{-1e4, 1e4, false, "rad/s"};
+// U(-b, b) initial weights; the draw must also lie inside the projection's ball (weights_file.hpp).
+inline constexpr ValueRange kWeightInitBoundRange{0.0, 1e6, false, ""};
 
 // How a simulation run is set up (MATH.md section 5).
 struct SimulationOptions {

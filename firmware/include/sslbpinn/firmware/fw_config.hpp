@@ -24,12 +24,21 @@
 
 #include "sslbpinn/firmware/config_error.hpp"
 #include "sslbpinn/firmware/controller_toml.hpp"
+#include "sslbpinn/firmware/value_range.hpp"
 #include "sslbpinn/hal/mit_codec.hpp"
 #include "sslbpinn/hal/motor_driver.hpp"
 
 namespace sslbpinn::firmware {
 
 inline constexpr std::size_t kFwJoints = 2;
+
+// Ranges of the keys --rate and --duration also set, and of the joints' numbers.
+inline constexpr ValueRange kLoopRateRange{1.0, 20000.0, false, "Hz"};
+inline constexpr ValueRange kLoopDurationRange{0.0, 1e7, false, "s", "0 = until SIGINT/SIGTERM"};
+inline constexpr ValueRange kGearRatioRange{1e-3, 1e4, false, ""};
+inline constexpr ValueRange kJointTorqueRange{0.0, 1e6, true, "N m"};  // torque_max
+inline constexpr ValueRange kJointVelocityRange{0.0, 1e4, true, "rad/s"};  // velocity_max
+// zero_offset, position_min and position_max: kAngleRange (controller_toml.hpp).
 
 struct LoopConfig {
   double rate = 1000.0;        // [Hz], in [1, 20000]
