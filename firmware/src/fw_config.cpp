@@ -5,6 +5,7 @@
 
 #include <toml++/toml.h>
 
+#include "sslbpinn/firmware/joint_limits.hpp"
 #include "sslbpinn/firmware/safety_supervisor.hpp"
 #include "toml_reader.hpp"
 
@@ -224,6 +225,7 @@ void validate(const FwConfig& c, const std::string& source) {
   if (!b.is_sim()) {
     const std::string e = hal::MotorDriver::validate(motor_driver_config(c));
     if (!e.empty()) throw ConfigError(source, "joints", "motor ids and mapping", e);
+    check_joint_limits_against_drive(c, source);
   }
 
   const SafetyConfig& s = c.safety;

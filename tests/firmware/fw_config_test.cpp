@@ -1,5 +1,6 @@
 // sslbpinn-fw configuration: the example files parse, every kind of bad value is refused with key, value and range.
 #include "sslbpinn/firmware/fw_config.hpp"
+#include "sslbpinn/firmware/joint_limits.hpp"
 
 #include <gtest/gtest.h>
 
@@ -160,3 +161,115 @@ TEST(FwConfig, HugeAndNonFiniteValuesNameKeyValueAndRange) {
       "[gains]\nk1 = 1e6\n[simulation]\nsnr_db = 200\nqdd_average_window = 10\n[weights]\ninit_bound = 0\n", "ok.toml"));
 }
 
+namespace {
+
+// Two MIT joints on a CAN bus; `j0` and `j1` are the joints' further keys.
+std::string can_joints(const std::string& j0, const std::string& j1 = "torque_max = 18.0\n") {
+  return "[bus]\ninterface = \"vcan0\"\n[[joints]]\nname = \"shoulder\"\nmotor_id = 1\n" + j0 +
+         "[[joints]]\nname = \"elbow\"\nmotor_id = 2\n" + j1;
+}
+
+void expect_refused(const std::string& text, const std::string& key, const std::string& value,
+                    std::initializer_list<const char*> allowed_parts) {
+  SCOPED_TRACE(text);
+  const fw::ConfigError e = refused(text);
+  EXPECT_EQ(e.key(), key);
+  EXPECT_EQ(e.value(), value);
+  for (const char* p : allowed_parts) EXPECT_NE(e.allowed().find(p), std::string::npos) << "'" << p << "' not in " << e.what();
+}
+
+}  // namespace
+
+// An AK80-9 reads p in [-12.5, 12.5] rad at the motor: behind a 9:1 gear the joint reading saturates
+// at 12.5 / 9 = 1.38889 rad, so position_max = 3.2 could never trip (a motor at 30 rad reads 1.3889).
+TEST(JointLimits, PositionLimitBeyondTheSaturatedReadingIsRefused) {
+  const std::string gear9 = "gear_ratio = 9.0\ntorque_max = 18.0\nvelocity_max = 5.0\n";
+  expect_refused(can_joints(gear9 + "position_min = -1.0\nposition_max = 3.2\n"), "joints[0].position_max", "3.2",
+                 {"strictly inside", "joint \"shoulder\" (AK80-9)", "(-1.38889, 1.38889) rad",
+                  "motor range [-12.5, 12.5] rad through gear_ratio 9, sign 1, zero_offset 0 rad", "saturated"});
+  expect_refused(can_joints(gear9 + "position_min = -3.2\nposition_max = 1.0\n"), "joints[0].position_min", "-3.2",
+                 {"(-1.38889, 1.38889) rad"});
+  const fw::FwConfig ok = fw::parse_fw_config(can_joints(gear9 + "position_min = -1.38\nposition_max = 1.38\n"), "ok.toml");
+  EXPECT_EQ(ok.joints[0].position_max, 1.38);
+  // Exactly at the end of the range is a saturated reading too: refused.
+  expect_refused(can_joints("torque_max = 18.0\nposition_max = 12.5\n"), "joints[0].position_max", "12.5",
+                 {"(-12.5, 12.5) rad"});
+  EXPECT_NO_THROW((void)fw::parse_fw_config(can_joints("torque_max = 18.0\nposition_max = 12.49\n"), "ok.toml"));
+}
+
+// sign -1 and zero_offset 2 rad: joint = -(motor - 2) / 9 maps [-12.5, 12.5] to [-1.16667, 1.61111].
+TEST(JointLimits, SignAndZeroOffsetMoveTheMeasurableRange) {
+  const std::string mapped = "sign = -1.0\ngear_ratio = 9.0\nzero_offset = 2.0\ntorque_max = 18.0\nvelocity_max = 5.0\n";
+  expect_refused(can_joints("torque_max = 18.0\n", mapped + "position_min = -1.2\nposition_max = 1.0\n"),
+                 "joints[1].position_min", "-1.2",
+                 {"joint \"elbow\"", "(-1.16667, 1.61111) rad", "gear_ratio 9, sign -1, zero_offset 2 rad"});
+  expect_refused(can_joints("torque_max = 18.0\n", mapped + "position_min = -1.0\nposition_max = 1.7\n"),
+                 "joints[1].position_max", "1.7", {"(-1.16667, 1.61111) rad"});
+  const fw::FwConfig c =
+      fw::parse_fw_config(can_joints("torque_max = 18.0\n", mapped + "position_min = -1.1\nposition_max = 1.6\n"), "ok.toml");
+  const fw::JointInterval p = fw::measurable_position(c.joints[1]);
+  EXPECT_DOUBLE_EQ(p.lo, -10.5 / 9.0);
+  EXPECT_DOUBLE_EQ(p.hi, 14.5 / 9.0);
+  const fw::JointInterval v = fw::measurable_velocity(c.joints[1]);
+  EXPECT_DOUBLE_EQ(v.lo, -50.0 / 9.0);
+  EXPECT_DOUBLE_EQ(v.hi, 50.0 / 9.0);
+}
+
+// v in [-50, 50] rad/s at the motor: 5.55556 rad/s at the joint behind 9:1.
+TEST(JointLimits, VelocityLimitBeyondTheSaturatedReadingIsRefused) {
+  const std::string gear9 = "gear_ratio = 9.0\ntorque_max = 18.0\nposition_min = -1.0\nposition_max = 1.0\n";
+  expect_refused(can_joints(gear9 + "velocity_max = 20.0\n"), "joints[0].velocity_max", "20",
+                 {"below the speed", "in both directions: 5.55556 rad/s", "motor range [-50, 50] rad/s",
+                  "gear_ratio 9, sign 1"});
+  EXPECT_NO_THROW((void)fw::parse_fw_config(can_joints(gear9 + "velocity_max = 5.5\n"), "ok.toml"));
+  // An asymmetric range: the slower direction decides (min(30, 50) / 1 = 30).
+  expect_refused(can_joints("torque_max = 18.0\nvelocity_max = 30.0\n[joints.ranges]\np_min = -12.5\np_max = 12.5\n"
+                            "v_min = -30.0\nv_max = 50.0\nt_min = -18.0\nt_max = 18.0\nkp_min = 0.0\nkp_max = 500.0\n"
+                            "kd_min = 0.0\nkd_max = 5.0\n"),
+                 "joints[0].velocity_max", "30", {"in both directions: 30 rad/s", "joint \"shoulder\" can"});
+}
+
+// t in [-18, 18] N m at the motor: at most 18 N m at the joint with gear 1, 162 N m behind 9:1;
+// beyond it the driver clamps the command silently.
+TEST(JointLimits, TorqueLimitBeyondWhatTheDriveCanBeCommandedIsRefused) {
+  expect_refused(can_joints("torque_max = 80.0\n"), "joints[0].torque_max", "80",
+                 {"at most", "in both directions: 18 N m", "motor range [-18, 18] N m times gear_ratio 1", "clamped"});
+  const std::string gear9 = "gear_ratio = 9.0\nvelocity_max = 5.0\nposition_min = -1.0\nposition_max = 1.0\n";
+  expect_refused(can_joints(gear9 + "torque_max = 163.0\n"), "joints[0].torque_max", "163", {"162 N m"});
+  const fw::FwConfig c = fw::parse_fw_config(can_joints(gear9 + "torque_max = 162.0\n"), "ok.toml");
+  EXPECT_DOUBLE_EQ(fw::commandable_torque(c.joints[0]), 162.0);
+  // The driver's own limit is then exactly the drive's range: nothing is clamped below torque_max.
+  EXPECT_DOUBLE_EQ(fw::motor_driver_config(c).joints[0].torque_limit, 18.0);
+  // An AK70-10 gives 25 N m.
+  EXPECT_NO_THROW((void)fw::parse_fw_config(can_joints("limits = \"AK70-10\"\ntorque_max = 25.0\n"), "ok.toml"));
+  expect_refused(can_joints("limits = \"AK70-10\"\ntorque_max = 25.5\n"), "joints[0].torque_max", "25.5",
+                 {"(AK70-10)", "25 N m"});
+}
+
+// ODrive axes report and take floats (no fixed range), and the in-process plant has no drive: the
+// limits are not checked against an MIT range there. The check also runs after --bus overrides.
+TEST(JointLimits, OnlyMitJointsOnACanBusAreChecked) {
+  const std::string odrive = "protocol = \"odrive\"\ngear_ratio = 9.0\ntorque_max = 500.0\nposition_max = 3.2\n";
+  EXPECT_NO_THROW((void)fw::parse_fw_config(can_joints(odrive, odrive), "ok.toml"));
+  fw::FwConfig sim = fw::load_fw_config(std::string(SSLBPINN_FW_CONFIG_DIR) + "/fw-sim.toml");
+  EXPECT_EQ(sim.joints[0].torque_max, 80.0);  // AK80-9 ranges, but no drive behind the sim bus
+  sim.bus.interface = "vcan0";
+  try {
+    fw::validate(sim, "fw-sim.toml with the command line");
+    ADD_FAILURE() << "accepted torque_max 80 on AK80-9 drives";
+  } catch (const fw::ConfigError& e) {
+    EXPECT_EQ(e.key(), "joints[0].torque_max");
+    EXPECT_EQ(e.value(), "80");
+  }
+}
+
+// Every shipped configuration for CAN drives keeps its limits inside what its drives measure.
+TEST(JointLimits, ShippedConfigurationsAreInsideTheirDrivesRange) {
+  const std::string data = SSLBPINN_TEST_DATA_DIR;
+  for (const std::string& file : {std::string(SSLBPINN_FW_CONFIG_DIR) + "/fw-vcan-mit.toml",
+                                 std::string(SSLBPINN_FW_CONFIG_DIR) + "/fw-can-odrive.toml",
+                                 data + "/../hil/config/fw-hil-mit.toml", data + "/../hil/config/fw-hil-odrive.toml"}) {
+    SCOPED_TRACE(file);
+    EXPECT_NO_THROW((void)fw::load_fw_config(file));
+  }
+}

@@ -14,6 +14,8 @@
 //   [telemetry]   csv decimation status
 //   [weights]     initial save init_bound seed
 // Any unknown key, wrong type or out-of-range value throws ConfigError (file, key, value, allowed).
+// On a CAN bus the limits of MIT joints must also lie inside what their drives measure and take
+// (joint_limits.hpp).
 #pragma once
 
 #include <array>
