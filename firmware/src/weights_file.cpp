@@ -1,6 +1,7 @@
 // Reads and writes the [weights] table, checking every array's length and every value.
 #include "sslbpinn/firmware/weights_file.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -130,6 +131,41 @@ WeightSet parse_weights(std::string_view text, const std::string& source, const 
 
 WeightSet read_weights(const std::filesystem::path& file, const WeightCounts& expected) {
   return parse_weights(read_text_file(file, kMaxWeightsFileBytes), file.string(), expected);
+}
+
+void check_within_projection(const WeightSet& w, const core::ControllerConfig<2>& controller,
+                             const std::string& source) {
+  struct Net {
+    const char* name;
+    const std::vector<double>* theta;
+    double bar;
+  };
+  const Net nets[] = {{"M", &w.M, controller.bound_M.theta_bar},
+                      {"C", &w.C, controller.bound_C.theta_bar},
+                      {"F", &w.F, controller.bound_F.theta_bar},
+                      {"G", &w.G, controller.gravity_net ? controller.bound_G.theta_bar : 0.0}};
+  for (const Net& n : nets) {
+    if (n.bar == 0.0) continue;  // no G network
+    const std::string key = std::string("weights.") + n.name;
+    // The norm scaled by the largest entry, so that values near 1e308 do not overflow to inf.
+    double largest = 0.0;
+    for (std::size_t i = 0; i < n.theta->size(); ++i) {
+      const double v = (*n.theta)[i];
+      if (!std::isfinite(v))
+        throw ConfigError(source, key + "[" + std::to_string(i) + "]", format_double(v), "a finite number");
+      largest = std::max(largest, std::abs(v));
+    }
+    double sum = 0.0;
+    if (largest > 0.0)
+      for (double v : *n.theta) sum += (v / largest) * (v / largest);
+    const double norm = largest * std::sqrt(sum);
+    if (!(norm <= n.bar * (1.0 + 1e-12)))
+      throw ConfigError(source, key,
+                        "|theta_" + std::string(n.name) + "| = " + format_double(norm) + " (norm of " +
+                            std::to_string(n.theta->size()) + " values)",
+                        "|theta_" + std::string(n.name) + "| <= projection.theta_bar_" + n.name + " = " +
+                            format_double(n.bar) + ", the ball the controller's projection keeps the weights in");
+  }
 }
 
 }  // namespace sslbpinn::firmware

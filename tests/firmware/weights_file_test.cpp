@@ -8,7 +8,10 @@
 #include <random>
 #include <string>
 
+#include <Eigen/Core>
 #include <gtest/gtest.h>
+
+#include "sslbpinn/core/projection.hpp"
 
 #include "temp_dir.hpp"
 
@@ -157,6 +160,59 @@ TEST(WeightsFile, FilesOverTheLimitAreRefused) {
     ADD_FAILURE() << "no error";
   } catch (const ConfigError& e) {
     expect_contains(e.what(), {"/dev/zero", "holds more than 16777216 bytes"});
+// What the check says about a weight set (empty when it passes).
+std::string projection_error(const WeightSet& w, const core::ControllerConfig<2>& c = {}) {
+  try {
+    firmware::check_within_projection(w, c, "w.toml");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return {};
+}
+
+// The projection keeps each network's |theta| <= theta_bar (50 by default): initial weights
+// outside that ball are refused with the network, the norm and the bound.
+TEST(WeightsFile, WeightsOutsideTheProjectionBallAreRefused) {
+  // 165 values of 4: |theta_M| = 4 sqrt(165) = 51.38 > 50; 3.8 sqrt(165) = 48.81 passes.
+  WeightSet w{std::vector<double>(165, 4.0), std::vector<double>(179, 0.1), std::vector<double>(149, 0.1), {}};
+  expect_contains(projection_error(w), {"w.toml", "weights.M", "|theta_M| = 51.38", "norm of 165 values",
+                                        "projection.theta_bar_M = 50"});
+  w.M.assign(165, 3.8);
+  EXPECT_EQ(projection_error(w), "");
+
+  // One huge entry: the norm is computed without overflowing.
+  w.C[17] = 1e308;
+  expect_contains(projection_error(w), {"weights.C", "|theta_C| = 1e+308", "projection.theta_bar_C = 50"});
+  w.C[17] = std::numeric_limits<double>::quiet_NaN();
+  expect_contains(projection_error(w), {"weights.C[17]", "nan", "a finite number"});
+  w.C.assign(179, 1.0);  // |theta_C| = sqrt(179) = 13.38
+  core::ControllerConfig<2> c;
+  c.bound_C.theta_bar = 10.0;
+  expect_contains(projection_error(w, c), {"weights.C", "|theta_C| = 13.3", "projection.theta_bar_C = 10"});
+  c.bound_C.theta_bar = 13.4;
+  EXPECT_EQ(projection_error(w, c), "");
+
+  // G counts only with gravity_net.
+  w.C.assign(179, 0.1);
+  w.G.assign(149, 10.0);
+  EXPECT_EQ(projection_error(w), "");
+  c = {};
+  c.gravity_net = true;
+  expect_contains(projection_error(w, c), {"weights.G", "projection.theta_bar_G = 50"});
+}
+
+// Weights the controller itself pulled back onto the ball (and saved) are read back without error.
+TEST(WeightsFile, WeightsOnTheBallAfterTheControllersClipPass) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-10.0, 10.0);
+  for (int rep = 0; rep < 100; ++rep) {
+    WeightSet w{std::vector<double>(165), std::vector<double>(179, 0.0), std::vector<double>(149, 0.0), {}};
+    for (double& x : w.M) x = u(rng);
+    Eigen::Map<Eigen::VectorXd> theta(w.M.data(), 165);
+    ASSERT_TRUE(core::clip_to_ball(theta, core::ProjectionBound{}));
+    EXPECT_EQ(projection_error(firmware::parse_weights(firmware::format_weights(w), "w.toml", kCounts)), "") << rep;
+    theta *= 1.0 + 1e-9;  // clearly outside
+    EXPECT_NE(projection_error(w), "") << rep;
   }
 }
 

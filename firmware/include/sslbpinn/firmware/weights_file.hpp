@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "sslbpinn/core/controller_config.hpp"
 #include "sslbpinn/firmware/config_error.hpp"
 
 namespace sslbpinn::firmware {
@@ -37,5 +38,13 @@ void write_weights(const std::filesystem::path& file, const WeightSet& w, std::s
 [[nodiscard]] WeightSet parse_weights(std::string_view text, const std::string& source, const WeightCounts& expected);
 // Refuses files over kMaxWeightsFileBytes.
 [[nodiscard]] WeightSet read_weights(const std::filesystem::path& file, const WeightCounts& expected);
+
+// Initial weights must lie where the controller's projection keeps them: every value finite and
+// |theta_i| <= projection.theta_bar_i for each network i (M, C, F; G with gravity_net), allowing
+// 1e-12 relative for the rounding of the controller's own radial clip (so its saved weights pass).
+// Throws ConfigError naming `source`, the network (weights.M[7] for a non-finite value), the norm
+// and the bound.
+void check_within_projection(const WeightSet& w, const core::ControllerConfig<2>& controller,
+                             const std::string& source);
 
 }  // namespace sslbpinn::firmware
