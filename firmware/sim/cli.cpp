@@ -25,6 +25,7 @@
 #include <CLI/CLI.hpp>
 
 #include "experiment.hpp"
+#include "sslbpinn/firmware/cli_checks.hpp"
 #include "report.hpp"
 #include "seeds.hpp"
 #include "sslbpinn/firmware/output_file.hpp"
@@ -81,14 +82,6 @@ void claim_run_outputs(const std::string& base, const char* flag, const char* ex
                                                   "command line", firmware::OutputKind::replaced));
 }
 
-double checked(const char* flag, double v, bool positive, double max = 1e300) {
-  if (!std::isfinite(v) || (positive && !(v > 0.0)) || v > max)
-    throw BadInput(std::string(flag) + " " + firmware::format_double(v) + ": allowed: " +
-                   (positive ? "a finite number > 0" : "a finite number") +
-                   (max < 1e300 ? " and <= " + firmware::format_double(max) : std::string()));
-  return v;
-}
-
 }  // namespace
 
 int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
@@ -107,24 +100,36 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
       ->capture_default_str();
   app.add_option("--seeds", seeds_text, "N (seeds 0..N-1), a range a-b, or a list like 0,3,7-9")
       ->capture_default_str();
-  auto* o_duration = app.add_option("--duration", duration, "simulated time [s] (default 50)");
-  auto* o_rate = app.add_option("--rate", rate, "controller rate [Hz] (default 1000)");
-  auto* o_snr = app.add_option("--snr-db", snr_db, "measurement noise SNR [dB] (default 60)");
+  auto* o_duration = app.add_option("--duration", duration, "simulated time [s] (default 50)")
+                         ->check(firmware::cli::number_in(firmware::kSimDurationRange));
+  auto* o_rate = app.add_option("--rate", rate, "controller rate [Hz] (default 1000)")
+                     ->check(firmware::cli::number_in(firmware::kSimRateRange));
+  auto* o_snr = app.add_option("--snr-db", snr_db, "measurement noise SNR [dB] (default 60)")
+                    ->check(firmware::cli::number_in(firmware::kSnrDbRange));
   auto* o_nonoise = app.add_flag("--no-noise", no_noise, "noise-free measurements");
   o_snr->excludes(o_nonoise);
-  app.add_option("--config", config_file, "TOML file: [gains] [projection] [options] [plant] [simulation]");
-  app.add_option("--weights-in", weights_in, "initial weights (TOML [weights]); the seed then drives only noise");
+  const CLI::Validator path = firmware::cli::path();
+  app.add_option("--config", config_file, "TOML file: [gains] [projection] [options] [plant] [simulation]")
+      ->check(path);
+  app.add_option("--weights-in", weights_in, "initial weights (TOML [weights]); the seed then drives only noise")
+      ->check(path);
   app.add_option("--weights-out", weights_out,
-                 "final weights (TOML); several runs: <stem>_<method>_seed<k><ext>; DIR/: DIR/<method>_seed<k>.toml");
-  app.add_option("--csv", csv, "per-tick trace; several runs: <stem>_<method>_seed<k><ext>; DIR/: DIR/<method>_seed<k>.csv");
-  app.add_option("--summary-json", summary_json, "metrics per method and seed, across-seed statistics");
+                 "final weights (TOML); several runs: <stem>_<method>_seed<k><ext>; DIR/: DIR/<method>_seed<k>.toml")
+      ->check(path);
+  app.add_option("--csv", csv, "per-tick trace; several runs: <stem>_<method>_seed<k><ext>; DIR/: DIR/<method>_seed<k>.csv")
+      ->check(path);
+  app.add_option("--summary-json", summary_json, "metrics per method and seed, across-seed statistics")
+      ->check(path);
   app.add_option("--preset", preset,
                  "model: the plant as stated (default); paper-levels: no Coulomb friction (fs1 = fs2 = 0) and "
                  "per-entry RMS in the table")
       ->check(CLI::IsMember({"model", "paper-levels"}))
       ->capture_default_str();
-  app.add_option("--plots", plots_dir, "directory for PNG plots (needs /usr/bin/python3 with matplotlib)");
-  app.add_option("--jobs", jobs, "worker threads (default: all cores)")->check(CLI::Range(1u, 1024u))->capture_default_str();
+  app.add_option("--plots", plots_dir, "directory for PNG plots (needs /usr/bin/python3 with matplotlib)")
+      ->check(path);
+  app.add_option("--jobs", jobs, "worker threads (default: all cores)")
+      ->check(firmware::cli::integer_in(1, 1024))
+      ->capture_default_str();
   app.add_flag("--quiet", quiet, "no progress on stderr");
 
   app.footer(
@@ -160,10 +165,10 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
     firmware::RuntimeConfig cfg;
     if (!config_file.empty()) cfg = firmware::load_config(config_file);
     if (preset == "paper-levels") cfg.plant.fs1 = cfg.plant.fs2 = 0.0;
-    if (*o_duration) cfg.simulation.duration = checked("--duration", duration, true);
-    if (*o_rate) cfg.simulation.rate = checked("--rate", rate, true, 1e6);
+    if (*o_duration) cfg.simulation.duration = duration;
+    if (*o_rate) cfg.simulation.rate = rate;
     if (*o_snr) {
-      cfg.simulation.snr_db = checked("--snr-db", snr_db, false);
+      cfg.simulation.snr_db = snr_db;
       cfg.simulation.noise = true;
     }
     if (no_noise) cfg.simulation.noise = false;
@@ -176,8 +181,17 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
     }
     if (method == "sslbpinn" || method == "both") summary.methods.push_back(core::Method::sslbpinn);
     if (method == "baseline" || method == "both") summary.methods.push_back(core::Method::baseline);
-    if (!weights_in.empty())
+    // The initial weights, read or drawn, must lie inside the projection's ball.
+    if (!weights_in.empty()) {
       initial = firmware::read_weights(weights_in, weight_counts(cfg.controller.gravity_net));
+      firmware::check_within_projection(*initial, cfg.controller, weights_in);
+    } else {
+      for (std::uint64_t seed : summary.seeds)
+        firmware::check_within_projection(
+            initial_weights(seed, cfg.simulation.weight_init_bound, cfg.controller.gravity_net), cfg.controller,
+            "weights drawn U(-b, b) with simulation.weight_init_bound = b = " +
+                firmware::format_double(cfg.simulation.weight_init_bound) + ", seed " + std::to_string(seed));
+    }
 
     std::vector<std::pair<core::Method, std::uint64_t>> runs;
     for (std::uint64_t s : summary.seeds)

@@ -153,7 +153,7 @@ TEST(SimCli, BadInputStopsWithCodeTwoAndSaysWhy) {
   };
   expect_bad({"--seeds", "3-1"}, {"--seeds \"3-1\"", "allowed"});
   expect_bad({"--method", "best"}, {"--method", "best"});
-  expect_bad({"--duration", "-1"}, {"--duration", "-1", "> 0"});
+  expect_bad({"--duration", "-1"}, {"--duration", "-1", "a number in (0, 1e7] [s]"});
   expect_bad({"--rate", "nan"}, {"--rate"});
   expect_bad({"--snr-db", "60", "--no-noise"}, {"--no-noise"});
   expect_bad({"--frobnicate"}, {"frobnicate"});
@@ -166,6 +166,68 @@ TEST(SimCli, BadInputStopsWithCodeTwoAndSaysWhy) {
   ::setenv("SSLBPINN_PYTHON", "/nonexistent/python3", 1);
   expect_bad({"--plots", (dir / "p").string()}, {"/nonexistent/python3", "matplotlib"});
   ::unsetenv("SSLBPINN_PYTHON");
+}
+
+// Every flag's message states the flag, the value and the real range; every refusal is code 2.
+TEST(SimCli, BadFlagValuesNameTheFlagValueAndRange) {
+  struct Case {
+    std::vector<std::string> args;
+    std::string message;  // the whole message line
+  };
+  const std::string seeds_allowed =
+      "; allowed: a count N (seeds 0..N-1, N in [1, 100000]), a range a-b (a <= b), or a comma list of seeds and "
+      "ranges, e.g. 0,3,7-9; each seed an integer in [0, 18446744073709551615]";
+  const Case cases[] = {
+      {{"--seeds", "-5"}, "sslbpinn-sim: --seeds \"-5\": \"-5\" is negative or a range without its start" + seeds_allowed},
+      {{"--seeds", "2.5"}, "sslbpinn-sim: --seeds \"2.5\": \"2.5\" is not an integer" + seeds_allowed},
+      {{"--seeds", "3-"}, "sslbpinn-sim: --seeds \"3-\": range \"3-\" has no end" + seeds_allowed},
+      {{"--duration", "nan"}, "sslbpinn-sim: --duration: nan; allowed: a number in (0, 1e7] [s]"},
+      {{"--duration", "1e308"}, "sslbpinn-sim: --duration: 1e308; allowed: a number in (0, 1e7] [s]"},
+      {{"--duration", "-1"}, "sslbpinn-sim: --duration: -1; allowed: a number in (0, 1e7] [s]"},
+      {{"--rate", "0"}, "sslbpinn-sim: --rate: 0; allowed: a number in (0, 1e6] [Hz]"},
+      {{"--rate", "fast"}, "sslbpinn-sim: --rate: fast; allowed: a number in (0, 1e6] [Hz]"},
+      {{"--snr-db", "-1000"}, "sslbpinn-sim: --snr-db: -1000; allowed: a number in [0, 200] [dB]"},
+      {{"--jobs", "0"}, "sslbpinn-sim: --jobs: 0; allowed: an integer in [1, 1024]"},
+      {{"--jobs", "-1"}, "sslbpinn-sim: --jobs: -1; allowed: an integer in [1, 1024]"},
+      {{"--csv", ""}, "sslbpinn-sim: --csv: \"\"; allowed: a file path"},
+      {{"--duration", "0.0001"},
+       "sslbpinn-sim: command line: simulation.duration = 1e-04; allowed: duration * rate in [1, 1e9] ticks (rate "
+       "1000 Hz)"},
+  };
+  for (const Case& c : cases) {
+    const Cli r = cli(c.args);
+    EXPECT_EQ(r.code, kExitBadInput) << c.args[0];
+    EXPECT_EQ(r.err, c.message + "\n");
+  }
+}
+
+// Initial weights outside the projection's ball are refused, from a file and from the U(-b, b) draw.
+TEST(SimCli, InitialWeightsOutsideTheProjectionBallAreRefused) {
+  TempDir dir;
+  firmware::WeightSet w = initial_weights(0, 1.0, false);
+  w.F.assign(w.F.size(), 5.0);  // |theta_F| = 5 sqrt(149) = 61.03 > 50
+  const std::string file = (dir / "w.toml").string();
+  firmware::write_weights(file, w);
+  Cli r = cli({"--weights-in", file, "--seeds", "1", "--duration", "0.1", "--quiet"});
+  EXPECT_EQ(r.code, kExitBadInput);
+  EXPECT_NE(r.err.find(file + ": weights.F = |theta_F| = 61.0"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("allowed: |theta_F| <= projection.theta_bar_F = 50"), std::string::npos) << r.err;
+
+  // U(-10, 10) over 165 values: |theta_M| is about 10 sqrt(165 / 3) = 74 > 50.
+  const std::string cfg = dir.write("c.toml", "[simulation]\nweight_init_bound = 10.0\n").string();
+  r = cli({"--config", cfg, "--seeds", "4-5", "--duration", "0.1", "--quiet"});
+  EXPECT_EQ(r.code, kExitBadInput);
+  EXPECT_NE(r.err.find("weights drawn U(-b, b) with simulation.weight_init_bound = b = 10, seed 4: weights.M = "
+                       "|theta_M| = "),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("projection.theta_bar_M = 50"), std::string::npos) << r.err;
+  // A larger ball admits the same draw.
+  const std::string wide =
+      dir.write("wide.toml", "[simulation]\nweight_init_bound = 10.0\n[projection]\ntheta_bar_M = 200\n"
+                             "theta_bar_C = 200\ntheta_bar_F = 200\n").string();
+  r = cli({"--config", wide, "--seeds", "4-5", "--duration", "0.05", "--quiet", "--method", "baseline"});
+  EXPECT_EQ(r.code, 0) << r.err;
 }
 
 TEST(SimCli, PlotsArePngFiles) {
