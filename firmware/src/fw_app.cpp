@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sslbpinn/firmware/can_backend.hpp"
+#include "sslbpinn/firmware/cli_checks.hpp"
 #include "sslbpinn/firmware/control_loop.hpp"
 #include "sslbpinn/firmware/fw_resources.hpp"
 #include "sslbpinn/firmware/output_file.hpp"
@@ -54,16 +55,19 @@ int exit_code(const SafetySupervisor& s) {
 int run_fw(int argc, char** argv) {
   CLI::App app{"sslbpinn-fw: the SS-LbPINN controller in a real-time loop (in-process plant or CAN motors)"};
   std::string config_file, bus, csv, stats_json_file, weights_in, weights_out;
-  double duration = -1.0, rate = -1.0;
+  double duration = 0.0, rate = 0.0;
   bool no_rt = false, quiet = false;
-  app.add_option("--config", config_file, "firmware TOML file (firmware/config/fw-*.toml); default: built-in defaults");
-  app.add_option("--bus", bus, "sim | can:IFACE (e.g. can:vcan0, can:can0); overrides bus.interface");
-  app.add_option("--duration", duration, "stop by itself after S seconds (loop.duration; 0 = until SIGINT/SIGTERM)");
-  app.add_option("--rate", rate, "loop rate [Hz] (loop.rate)");
-  app.add_option("--csv", csv, "per-tick CSV (telemetry.csv)");
-  app.add_option("--stats-json", stats_json_file, "loop statistics as JSON at exit");
-  app.add_option("--weights-in", weights_in, "initial weights (weights.initial)");
-  app.add_option("--weights-out", weights_out, "save the learned weights at shutdown (weights.save)");
+  const CLI::Validator path = cli::path();
+  app.add_option("--config", config_file, "firmware TOML file (firmware/config/fw-*.toml); default: built-in defaults")
+      ->check(path);
+  auto* o_bus = app.add_option("--bus", bus, "sim | can:IFACE (e.g. can:vcan0, can:can0); overrides bus.interface");
+  auto* o_duration = app.add_option("--duration", duration, "stop by itself after S seconds (loop.duration)")
+                        ->check(cli::number_in(kLoopDurationRange));
+  auto* o_rate = app.add_option("--rate", rate, "loop rate [Hz] (loop.rate)")->check(cli::number_in(kLoopRateRange));
+  app.add_option("--csv", csv, "per-tick CSV (telemetry.csv)")->check(path);
+  app.add_option("--stats-json", stats_json_file, "loop statistics as JSON at exit")->check(path);
+  app.add_option("--weights-in", weights_in, "initial weights (weights.initial)")->check(path);
+  app.add_option("--weights-out", weights_out, "save the learned weights at shutdown (weights.save)")->check(path);
   app.add_flag("--no-rt", no_rt, "skip mlockall, SCHED_FIFO, affinity and cpu_dma_latency");
   app.add_flag("--quiet", quiet, "no status line");
   app.footer(
@@ -81,23 +85,24 @@ int run_fw(int argc, char** argv) {
   FwConfig cfg;
   try {
     if (!config_file.empty()) cfg = load_fw_config(config_file);
-    const std::string src = config_file.empty() ? "command line" : config_file;
-    if (!bus.empty()) {
+    const std::string src = config_file.empty() ? "command line" : config_file + " with the command line";
+    if (*o_bus) {
       if (bus == "sim") {
         cfg.bus.interface = "sim";
       } else if (bus.rfind("can:", 0) == 0 && bus.size() > 4) {
         cfg.bus.interface = bus.substr(4);
       } else {
-        throw ConfigError("command line", "--bus", bus, "sim or can:IFACE (can:vcan0, can:can0)");
+        throw ConfigError("command line", "--bus", '"' + bus + '"',
+                          "sim or can:IFACE with IFACE 1 to 15 characters (can:vcan0, can:can0)");
       }
     }
-    if (duration >= 0.0) cfg.loop.duration = duration;
-    if (rate >= 0.0) cfg.loop.rate = rate;
+    if (*o_duration) cfg.loop.duration = duration;
+    if (*o_rate) cfg.loop.rate = rate;
     if (!csv.empty()) cfg.telemetry.csv = csv;
     if (!weights_in.empty()) cfg.weights.initial = weights_in;
     if (!weights_out.empty()) cfg.weights.save = weights_out;
     if (quiet) cfg.telemetry.status = false;
-    validate(cfg, src + " with the command line");
+    validate(cfg, src);
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "sslbpinn-fw: %s\n", e.what());
     return kExitBadInput;
@@ -133,10 +138,16 @@ int run_fw(int argc, char** argv) {
   auto loop = std::make_unique<ControlLoop>(cfg, *backend, clock);
   try {
     const WeightCounts counts = loop->weight_counts();
-    loop->set_weights(cfg.weights.initial.empty()
-                          ? random_weights(cfg.weights.seed, cfg.weights.init_bound, counts,
-                                           cfg.runtime.controller.gravity_net)
-                          : read_weights(cfg.weights.initial, counts));
+    const bool drawn = cfg.weights.initial.empty();
+    const WeightSet initial = drawn ? random_weights(cfg.weights.seed, cfg.weights.init_bound, counts,
+                                                     cfg.runtime.controller.gravity_net)
+                                    : read_weights(cfg.weights.initial, counts);
+    check_within_projection(initial, cfg.runtime.controller,
+                            drawn ? "weights drawn U(-b, b) with weights.init_bound = b = " +
+                                        format_double(cfg.weights.init_bound) + ", seed " +
+                                        std::to_string(cfg.weights.seed)
+                                  : cfg.weights.initial);
+    loop->set_weights(initial);
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "sslbpinn-fw: %s\n", e.what());
     return kExitBadInput;

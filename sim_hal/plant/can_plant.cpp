@@ -60,13 +60,39 @@ std::string validate(const CanPlantConfig& c) {
       return buf;
     }
   }
-  if (c.motor_ids[0] == c.motor_ids[1]) return "motor ids: the two joints need different ids";
+  if (c.motor_ids[0] == c.motor_ids[1]) {
+    std::snprintf(buf, sizeof buf, "motor ids %" PRIu32 ",%" PRIu32 ": the two joints need different ids",
+                  c.motor_ids[0], c.motor_ids[1]);
+    return buf;
+  }
   if (c.host_id > CAN_SFF_MASK) return "host id: allowed 0..0x7FF";
   if (std::string e = hal::validate_mit_limits(c.limits); !e.empty()) return "limits: " + e;
-  if (c.snr_db && !std::isfinite(*c.snr_db)) return "snr-db: must be finite";
-  if (c.delay_ns < 0 || c.delay_ns > 1'000'000'000) return "delay: allowed 0..1 s";
-  if (!std::isfinite(c.delay_from_s) || c.delay_from_s < 0.0) return "delay-from: allowed a time >= 0 s";
-  if (!c.q0.allFinite()) return "q0: must be finite";
+  if (c.snr_db && !(*c.snr_db >= 0.0 && *c.snr_db <= 200.0)) {
+    std::snprintf(buf, sizeof buf, "snr-db %g: allowed [0, 200] dB", *c.snr_db);
+    return buf;
+  }
+  if (c.delay_ns < 0 || c.delay_ns > 1'000'000'000) {
+    std::snprintf(buf, sizeof buf, "delay %" PRId64 " ns: allowed [0, 1e9] ns", c.delay_ns);
+    return buf;
+  }
+  // Plant times: the fault times are off when negative.
+  const struct {
+    const char* name;
+    double v, lo;
+    const char* allowed;
+  } times[] = {{"delay-from", c.delay_from_s, 0.0, "[0, 1e7] s"},
+               {"stop-after", c.stop_after_s, -1e7, "[-1e7, 1e7] s (negative = never)"},
+               {"error-frame-at", c.error_frame_at_s, -1e7, "[-1e7, 1e7] s (negative = never)"}};
+  for (const auto& t : times)
+    if (!(t.v >= t.lo && t.v <= 1e7)) {
+      std::snprintf(buf, sizeof buf, "%s %g s: allowed %s", t.name, t.v, t.allowed);
+      return buf;
+    }
+  for (int j = 0; j < 2; ++j)
+    if (!(std::abs(c.q0(j)) <= 1e4)) {
+      std::snprintf(buf, sizeof buf, "q0 %g rad of joint %d: allowed [-1e4, 1e4] rad", c.q0(j), j);
+      return buf;
+    }
   if (c.drive_fault_at_s >= 0.0) {
     if (c.drive_fault_joint >= CanPlantConfig::kJoints) {
       std::snprintf(buf, sizeof buf, "drive fault joint %zu: allowed 0..1", c.drive_fault_joint);

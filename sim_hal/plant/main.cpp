@@ -6,7 +6,10 @@
 
 #include <algorithm>
 #include <atomic>
+#include <charconv>
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -14,6 +17,7 @@
 #include <CLI/CLI.hpp>
 
 #include "sslbpinn/hal/clock.hpp"
+#include "sslbpinn/hal/mit_codec.hpp"
 #include "sslbpinn/hal/odrive_codec.hpp"
 #include "sslbpinn/hal/socketcan_bus.hpp"
 #include "sslbpinn/sim_hal/can_plant.hpp"
@@ -23,23 +27,58 @@ namespace {
 std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int /*sig*/) { g_stop.store(true); }
 
-std::vector<double> parse_list(const std::string& s) {
-  std::vector<double> v;
-  std::size_t pos = 0;
-  while (pos <= s.size()) {
-    const std::size_t comma = std::min(s.find(',', pos), s.size());
-    v.push_back(std::stod(s.substr(pos, comma - pos)));
-    pos = comma + 1;
+// Validators that run on a flag's text before CLI11 converts it, so "nan", "-1", "1.9" or "" stop
+// with exit code 2 and "--flag: <value>; allowed: <range>" instead of being truncated or wrapped.
+std::string shown(const std::string& s) { return s.empty() ? std::string("\"\"") : s; }
+
+// 1e7 rather than %g's 1e+07.
+std::string bound(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  std::string s = buf;
+  if (const std::size_t e = s.find("e+"); e != std::string::npos) {
+    std::size_t digits = e + 2;
+    while (digits + 1 < s.size() && s[digits] == '0') ++digits;
+    s = s.substr(0, e + 1) + s.substr(digits);
   }
-  return v;
+  return s;
+}
+
+CLI::Validator number_in(double lo, double hi, bool lo_open, const std::string& unit, const std::string& note = "") {
+  const std::string allowed = "a number in " + std::string(lo_open ? "(" : "[") + bound(lo) + ", " + bound(hi) +
+                              "] [" + unit + "]" + (note.empty() ? "" : " (" + note + ")");
+  return CLI::Validator(
+      [=](std::string& s) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(s.c_str(), &end);
+        const bool in = (lo_open ? v > lo : v >= lo) && v <= hi;  // false for NaN
+        if (!s.empty() && end == s.c_str() + s.size() && in) return {};
+        return shown(s) + "; allowed: " + allowed;
+      },
+      allowed);
+}
+
+CLI::Validator integer_in(std::uint64_t lo, std::uint64_t hi, const std::string& note = "") {
+  const std::string allowed =
+      "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]" + (note.empty() ? "" : " (" + note + ")");
+  return CLI::Validator(
+      [=](std::string& s) -> std::string {
+        std::uint64_t v = 0;  // from_chars reads no sign: "-1" is refused, not wrapped
+        const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+        if (!s.empty() && r.ec == std::errc{} && r.ptr == s.data() + s.size() && v >= lo && v <= hi) return {};
+        return shown(s) + "; allowed: " + allowed;
+      },
+      allowed);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"sslbpinn-plant: the simulated two-link arm behind CAN motor drives"};
-  std::string bus_spec, protocol = "mit", motor_ids = "1,2", limits_name = "ak80-9", q0_text = "0.4,-0.3";
+  std::string bus_spec, protocol = "mit", limits_name = "ak80-9";
   std::string summary_path;
+  std::vector<std::uint32_t> motor_ids{1, 2};
+  std::vector<double> q0{0.4, -0.3};
   unsigned host_id = 0;
   double t_max = 0.0, rate = 1000.0, duration = 0.0, snr_db = 60.0, stop_after = -1.0, error_at = -1.0,
          delay_from = 0.0, drive_fault_at = -1.0;
@@ -48,58 +87,80 @@ int main(int argc, char** argv) {
   std::uint32_t drop_every = 0, watchdog_ms = 25, drive_fault_code = 0;
   std::size_t drive_fault_joint = 0;
   std::int64_t delay_us = 0;
+  const double max_time = 1e7;  // [s], plant time and wall time
   app.add_option("--bus", bus_spec, "can:IFACE, e.g. can:vcan0")->required();
   app.add_option("--protocol", protocol, "mit (default) or odrive")->check(CLI::IsMember({"mit", "odrive"}));
-  app.add_option("--motor-ids", motor_ids, "MIT motor ids / ODrive node ids of joints 1,2 (default 1,2)");
-  app.add_option("--host-id", host_id, "MIT host (master) id the replies go to (default 0)");
+  app.add_option("--motor-ids", motor_ids,
+                 "MIT motor ids (1..255, != --host-id) / ODrive node ids (0..63) of joints 1,2 (default 1,2)")
+      ->delimiter(',')
+      ->expected(2)
+      ->check(integer_in(0, 255));
+  app.add_option("--host-id", host_id, "MIT host (master) id the replies go to (default 0)")
+      ->check(integer_in(0, 0x7FF));
   app.add_option("--limits", limits_name, "MIT range preset: ak80-9 (T +-18) or ak70-10 (T +-25)")
       ->check(CLI::IsMember({"ak80-9", "ak70-10"}));
-  app.add_option("--t-max", t_max,
-                 "custom torque range +-T [N m] replacing the preset's (the paper's arm needs about 50 on "
-                 "joint 1 at start; the host must use the same range)");
+  auto* o_t_max = app.add_option("--t-max", t_max,
+                                 "custom torque range +-T [N m] replacing the preset's (the paper's arm needs about "
+                                 "50 on joint 1 at start; the host must use the same range)")
+                      ->check(number_in(0.0, sslbpinn::hal::kMitMaxTorque, true, "N m"));
   app.add_flag("--reply-dlc8", dlc8, "MIT replies with DLC 8 (CubeMars) instead of 6");
   app.add_flag("--lockstep", lockstep, "advance the plant one period per command round, then reply");
-  app.add_option("--rate", rate, "control rate [Hz] (default 1000)");
-  app.add_option("--duration", duration, "stop after this many seconds of wall time (default: until SIGTERM)");
-  app.add_option("--snr-db", snr_db, "measurement noise SNR [dB] on q and qd (default 60, as in the paper)");
+  app.add_option("--rate", rate, "control rate [Hz] (default 1000)")
+      ->check(number_in(1.0, 10000.0, false, "Hz", "a whole number of nanoseconds per period"));
+  app.add_option("--duration", duration, "stop after this many seconds of wall time (default: until SIGTERM)")
+      ->check(number_in(0.0, max_time, false, "s", "0 = until SIGINT/SIGTERM"));
+  app.add_option("--snr-db", snr_db, "measurement noise SNR [dB] on q and qd (default 60, as in the paper)")
+      ->check(number_in(0.0, 200.0, false, "dB"));
   app.add_flag("--no-noise", no_noise, "no measurement noise");
-  app.add_option("--seed", seed, "noise seed (default 0)");
-  app.add_option("--q0", q0_text, "initial joint angles [rad] (default 0.4,-0.3)");
-  app.add_option("--drop-every", drop_every, "fault: drop every Nth reply");
-  app.add_option("--delay-us", delay_us, "fault: delay every outgoing frame");
-  app.add_option("--delay-from-s", delay_from, "fault: apply --delay-us from this plant time [s] on (default 0)");
-  app.add_option("--stop-after-s", stop_after, "fault: stop sending at this plant time [s]");
-  app.add_option("--error-frame-at-s", error_at, "fault: send a bus-off error frame at this plant time [s]");
+  app.add_option("--seed", seed, "noise seed (default 0)")->check(integer_in(0, UINT64_MAX));
+  app.add_option("--q0", q0, "initial joint angles [rad] (default 0.4,-0.3; --q0=-0.1,0.2 for a leading minus)")
+      ->delimiter(',')
+      ->expected(2)
+      ->check(number_in(-1e4, 1e4, false, "rad"));
+  app.add_option("--drop-every", drop_every, "fault: drop every Nth reply")
+      ->check(integer_in(0, 1'000'000, "0 = none"));
+  app.add_option("--delay-us", delay_us, "fault: delay every outgoing frame")
+      ->check(integer_in(0, 1'000'000, "microseconds"));
+  app.add_option("--delay-from-s", delay_from, "fault: apply --delay-us from this plant time [s] on (default 0)")
+      ->check(number_in(0.0, max_time, false, "s"));
+  app.add_option("--stop-after-s", stop_after, "fault: stop sending at this plant time [s]")
+      ->check(number_in(0.0, max_time, false, "s", "omit for never"));
+  app.add_option("--error-frame-at-s", error_at, "fault: send a bus-off error frame at this plant time [s]")
+      ->check(number_in(0.0, max_time, false, "s", "omit for never"));
   app.add_option("--drive-fault-at-s", drive_fault_at,
                  "fault: from this plant time [s] the drive of --drive-fault-joint reports --drive-fault-code "
-                 "(MIT: error byte, needs --reply-dlc8; ODrive: axis_error bits, the axis idles)");
-  app.add_option("--drive-fault-joint", drive_fault_joint, "joint of --drive-fault-at-s: 0 or 1 (default 0)");
-  app.add_option("--drive-fault-code", drive_fault_code, "code of --drive-fault-at-s (MIT 1..255; ODrive bits)");
-  app.add_option("--watchdog-ms", watchdog_ms, "drive watchdog [ms] (default 25, 0 = off)");
-  app.add_option("--summary", summary_path, "also write the exit summary to this file");
-  CLI11_PARSE(app, argc, argv);
+                 "(MIT: error byte, needs --reply-dlc8; ODrive: axis_error bits, the axis idles)")
+      ->check(number_in(0.0, max_time, false, "s", "omit for never"));
+  app.add_option("--drive-fault-joint", drive_fault_joint, "joint of --drive-fault-at-s: 0 or 1 (default 0)")
+      ->check(integer_in(0, 1));
+  app.add_option("--drive-fault-code", drive_fault_code, "code of --drive-fault-at-s (MIT 1..255; ODrive bits)")
+      ->check(integer_in(1, UINT32_MAX));
+  app.add_option("--watchdog-ms", watchdog_ms, "drive watchdog [ms] (default 25, 0 = off)")
+      ->check(integer_in(0, 60'000, "0 = off"));
+  app.add_option("--summary", summary_path, "also write the exit summary to this file")
+      ->check(CLI::Validator(
+          [](std::string& s) { return s.empty() ? std::string("\"\"; allowed: a file path") : std::string(); },
+          "PATH"));
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;  // every usage error is exit code 2
+  }
 
-  if (bus_spec.rfind("can:", 0) != 0 || bus_spec.size() <= 4) {
-    std::fprintf(stderr, "sslbpinn-plant: --bus '%s': expected can:IFACE (e.g. can:vcan0)\n", bus_spec.c_str());
+  if (bus_spec.rfind("can:", 0) != 0 || bus_spec.size() <= 4 || bus_spec.size() > 4 + 15) {
+    std::fprintf(stderr, "sslbpinn-plant: --bus '%s': allowed: can:IFACE with IFACE 1 to 15 characters (e.g. can:vcan0)\n",
+                 bus_spec.c_str());
     return 2;
   }
   const std::string iface = bus_spec.substr(4);
 
   sslbpinn::sim::CanPlantConfig cfg;
-  try {
-    cfg.protocol = protocol == "odrive" ? sslbpinn::hal::MotorProtocol::odrive : sslbpinn::hal::MotorProtocol::mit;
-    const std::vector<double> ids = parse_list(motor_ids);
-    const std::vector<double> q0 = parse_list(q0_text);
-    if (ids.size() != 2 || q0.size() != 2) throw std::invalid_argument("need two values");
-    cfg.motor_ids = {static_cast<std::uint32_t>(ids[0]), static_cast<std::uint32_t>(ids[1])};
-    cfg.q0 = sslbpinn::core::Vec<2>(q0[0], q0[1]);
-  } catch (const std::exception&) {
-    std::fprintf(stderr, "sslbpinn-plant: --motor-ids and --q0 take two comma-separated numbers\n");
-    return 2;
-  }
+  cfg.protocol = protocol == "odrive" ? sslbpinn::hal::MotorProtocol::odrive : sslbpinn::hal::MotorProtocol::mit;
+  cfg.motor_ids = {motor_ids[0], motor_ids[1]};
+  cfg.q0 = sslbpinn::core::Vec<2>(q0[0], q0[1]);
   cfg.host_id = host_id;
   cfg.limits = limits_name == "ak70-10" ? sslbpinn::hal::kAk70_10Limits : sslbpinn::hal::kAk80_9Limits;
-  if (t_max > 0.0) {
+  if (*o_t_max) {
     cfg.limits.t_min = -t_max;
     cfg.limits.t_max = t_max;
   }

@@ -10,6 +10,11 @@ target_compile_definitions(controller_toml_test PRIVATE
   SSLBPINN_PAPER_TOML="${PROJECT_SOURCE_DIR}/firmware/config/paper.toml")
 sslbpinn_add_test(fw_config_test SOURCES fw_config_test.cpp LIBS sslbpinn_fw)
 target_compile_definitions(fw_config_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
+# The programs' command lines, run as processes.
+sslbpinn_add_test(program_usage_test SOURCES program_usage_test.cpp LIBS sslbpinn_config)
+add_dependencies(program_usage_test sslbpinn-fw sslbpinn-plant)
+target_compile_definitions(program_usage_test PRIVATE SSLBPINN_FW_BIN="$<TARGET_FILE:sslbpinn-fw>"
+  SSLBPINN_PLANT_BIN="$<TARGET_FILE:sslbpinn-plant>" SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 sslbpinn_add_test(safety_supervisor_test SOURCES safety_supervisor_test.cpp LIBS sslbpinn_fw)
 sslbpinn_add_test(telemetry_ring_test SOURCES telemetry_ring_test.cpp LIBS sslbpinn_fw Threads::Threads
   LABELS unit threads)

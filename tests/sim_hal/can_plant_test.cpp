@@ -113,6 +113,27 @@ TEST(CanPlant, ValidateNamesTheBadField) {
   EXPECT_EQ(sim::validate(c), "drive fault code 0: allowed non-zero ODrive axis_error bits");
 }
 
+TEST(CanPlant, ValidateRefusesValuesOutsideTheirRange) {
+  sim::CanPlantConfig c;
+  c.snr_db = -1000.0;
+  EXPECT_EQ(sim::validate(c), "snr-db -1000: allowed [0, 200] dB");
+  c = {};
+  c.stop_after_s = std::nan("");
+  EXPECT_EQ(sim::validate(c), "stop-after nan s: allowed [-1e7, 1e7] s (negative = never)");
+  c = {};
+  c.error_frame_at_s = 1e308;
+  EXPECT_EQ(sim::validate(c), "error-frame-at 1e+308 s: allowed [-1e7, 1e7] s (negative = never)");
+  c = {};
+  c.q0 = sslbpinn::core::Vec<2>(0.0, 1e308);
+  EXPECT_EQ(sim::validate(c), "q0 1e+308 rad of joint 1: allowed [-1e4, 1e4] rad");
+  c = {};
+  c.motor_ids = {3, 3};
+  EXPECT_EQ(sim::validate(c), "motor ids 3,3: the two joints need different ids");
+  c = {};
+  c.limits.t_min = -1e308;
+  EXPECT_EQ(sim::validate(c), "limits: t_min = -1e+308, t_max = 18: allowed -10000 <= t_min < t_max <= 10000 [N m]");
+}
+
 TEST(CanPlant, LockstepMitRepliesOnceAfterIntegratingTheRound) {
   sim::VirtualCanLink link;
   sim::CanPlant plant(link.device(), plant_config(MotorProtocol::mit, true));

@@ -1,0 +1,193 @@
+// sslbpinn-fw and sslbpinn-plant run as processes: every bad flag value, however it is bad (NaN,
+// negative, a fraction for an integer, empty, out of range), stops before anything runs with exit
+// code 2 and a message naming the flag, the value and the allowed range.
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "sslbpinn/firmware/weights_file.hpp"
+#include "temp_dir.hpp"
+
+extern char** environ;
+
+namespace {
+
+using sslbpinn::test::read_all;
+using sslbpinn::test::TempDir;
+
+struct Exit {
+  int code = -1;
+  std::string output;  // stdout and stderr
+};
+
+Exit run(const TempDir& dir, const std::string& program, const std::vector<std::string>& args) {
+  std::vector<std::string> argv{program};
+  argv.insert(argv.end(), args.begin(), args.end());
+  std::vector<char*> cargv;
+  for (std::string& a : argv) cargv.push_back(a.data());
+  cargv.push_back(nullptr);
+  const std::string out = (dir / "output.txt").string();
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
+  pid_t pid = 0;
+  Exit r;
+  if (posix_spawn(&pid, program.c_str(), &fa, nullptr, cargv.data(), environ) == 0) {
+    int status = 0;
+    if (waitpid(pid, &status, 0) == pid && WIFEXITED(status)) r.code = WEXITSTATUS(status);
+  }
+  posix_spawn_file_actions_destroy(&fa);
+  r.output = read_all(out);
+  return r;
+}
+
+std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
+
+struct Case {
+  std::vector<std::string> args;
+  std::string line;  // the first line of the output
+};
+
+void expect_usage_errors(const std::string& program, const std::vector<Case>& cases) {
+  TempDir dir;
+  for (const Case& c : cases) {
+    std::string all;
+    for (const std::string& a : c.args) all += "'" + a + "' ";
+    SCOPED_TRACE(program + " " + all);
+    const Exit r = run(dir, program, c.args);
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_EQ(first_line(r.output), c.line);
+  }
+}
+
+TEST(ProgramUsage, FwFlagsOutsideTheirRangeExitWithCodeTwo) {
+  const std::string fw_sim_toml = std::string(SSLBPINN_FW_CONFIG_DIR) + "/fw-sim.toml";
+  expect_usage_errors(
+      SSLBPINN_FW_BIN,
+      {
+          {{"--duration", "nan"}, "--duration: nan; allowed: a number in [0, 1e7] [s] (0 = until SIGINT/SIGTERM)"},
+          {{"--duration", "-1"}, "--duration: -1; allowed: a number in [0, 1e7] [s] (0 = until SIGINT/SIGTERM)"},
+          {{"--duration", "1e8"}, "--duration: 1e8; allowed: a number in [0, 1e7] [s] (0 = until SIGINT/SIGTERM)"},
+          {{"--duration", "ten"}, "--duration: ten; allowed: a number in [0, 1e7] [s] (0 = until SIGINT/SIGTERM)"},
+          {{"--rate", "-1"}, "--rate: -1; allowed: a number in [1, 20000] [Hz]"},
+          {{"--rate", "nan"}, "--rate: nan; allowed: a number in [1, 20000] [Hz]"},
+          {{"--rate", "inf"}, "--rate: inf; allowed: a number in [1, 20000] [Hz]"},
+          {{"--bus", ""},
+           "sslbpinn-fw: command line: --bus = \"\"; allowed: sim or can:IFACE with IFACE 1 to 15 characters "
+           "(can:vcan0, can:can0)"},
+          {{"--bus", "can:"},
+           "sslbpinn-fw: command line: --bus = \"can:\"; allowed: sim or can:IFACE with IFACE 1 to 15 characters "
+           "(can:vcan0, can:can0)"},
+          {{"--bus", "can:an_interface_name_too_long"},
+           "sslbpinn-fw: command line: bus.interface = \"an_interface_name_too_long\"; allowed: \"sim\" or a SocketCAN "
+           "interface name of 1 to 15 characters"},
+          {{"--csv", ""}, "--csv: \"\"; allowed: a file path"},
+          {{"--weights-in", ""}, "--weights-in: \"\"; allowed: a file path"},
+          {{"--config", ""}, "--config: \"\"; allowed: a file path"},
+          {{"--frobnicate"}, "The following argument was not expected: --frobnicate"},
+          // The default AK80-9 joints take 18 N m; torque_max 80 would be clamped silently.
+          {{"--config", fw_sim_toml, "--bus", "can:vcan0"},
+           "sslbpinn-fw: " + fw_sim_toml +
+               " with the command line: joints[0].torque_max = 80; allowed: at most the torque the drive of joint "
+               "\"shoulder\" (AK80-9) can be commanded in both directions: 18 N m (motor range [-18, 18] N m times "
+               "gear_ratio 1; beyond it commands are clamped)"},
+      });
+}
+
+TEST(ProgramUsage, FwRefusesInitialWeightsOutsideTheProjectionBall) {
+  TempDir dir;
+  sslbpinn::firmware::WeightSet w{std::vector<double>(165, 0.1), std::vector<double>(179, 4.0),
+                                  std::vector<double>(149, 0.1), {}};  // |theta_C| = 4 sqrt(179) = 53.5
+  const std::string file = (dir / "w.toml").string();
+  sslbpinn::firmware::write_weights(file, w);
+  Exit r = run(dir, SSLBPINN_FW_BIN, {"--weights-in", file, "--duration", "0.01", "--no-rt", "--quiet"});
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_EQ(first_line(r.output), "sslbpinn-fw: " + file +
+                                      ": weights.C = |theta_C| = 53.51635264103861 (norm of 179 values); allowed: "
+                                      "|theta_C| <= projection.theta_bar_C = 50, the ball the controller's "
+                                      "projection keeps the weights in");
+  // The U(-b, b) draw is checked too: b = 10 gives |theta_M| of about 74.
+  const std::string cfg = dir.write("c.toml", "[weights]\ninit_bound = 10.0\n").string();
+  r = run(dir, SSLBPINN_FW_BIN, {"--config", cfg, "--duration", "0.01", "--no-rt", "--quiet"});
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("weights drawn U(-b, b) with weights.init_bound = b = 10, seed 0: weights.M = |theta_M| = "),
+            std::string::npos)
+      << r.output;
+}
+
+// Valid values still run: 0.05 s on the in-process plant, stopped by --duration (exit code 0).
+TEST(ProgramUsage, FwValidFlagsRun) {
+  TempDir dir;
+  const Exit r = run(dir, SSLBPINN_FW_BIN, {"--duration", "0.05", "--rate", "1000", "--bus", "sim", "--no-rt", "--quiet"});
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("sslbpinn-fw: bus sim, 1000 Hz, duration 0.050000 s"), std::string::npos) << r.output;
+}
+
+TEST(ProgramUsage, PlantFlagsOutsideTheirRangeExitWithCodeTwo) {
+  const auto with_bus = [](std::vector<std::string> args) {
+    args.insert(args.begin(), {"--bus", "can:sslbpinn_nx"});
+    return args;
+  };
+  expect_usage_errors(
+      SSLBPINN_PLANT_BIN,
+      {
+          {{}, "--bus is required"},
+          {{"--bus", ""}, "sslbpinn-plant: --bus '': allowed: can:IFACE with IFACE 1 to 15 characters (e.g. can:vcan0)"},
+          {{"--bus", "vcan0"},
+           "sslbpinn-plant: --bus 'vcan0': allowed: can:IFACE with IFACE 1 to 15 characters (e.g. can:vcan0)"},
+          {with_bus({"--t-max", "0"}), "--t-max: 0; allowed: a number in (0, 10000] [N m]"},
+          {with_bus({"--t-max", "-5"}), "--t-max: -5; allowed: a number in (0, 10000] [N m]"},
+          {with_bus({"--t-max", "nan"}), "--t-max: nan; allowed: a number in (0, 10000] [N m]"},
+          {with_bus({"--t-max", "1e308"}), "--t-max: 1e308; allowed: a number in (0, 10000] [N m]"},
+          {with_bus({"--t-max", "abc"}), "--t-max: abc; allowed: a number in (0, 10000] [N m]"},
+          {with_bus({"--motor-ids", "1.9,2"}), "--motor-ids: 1.9; allowed: an integer in [0, 255]"},
+          {with_bus({"--motor-ids=-1,2"}), "--motor-ids: -1; allowed: an integer in [0, 255]"},
+          {with_bus({"--motor-ids", "1,256"}), "--motor-ids: 256; allowed: an integer in [0, 255]"},
+          {with_bus({"--motor-ids", "1"}), "--motor-ids: At least 2 required but received 1"},
+          {with_bus({"--motor-ids", "1,1"}), "sslbpinn-plant: motor ids 1,1: the two joints need different ids"},
+          {with_bus({"--motor-ids", "0,1"}), "sslbpinn-plant: motor id 0 of joint 0: allowed 1..255 and != host id 0"},
+          {with_bus({"--protocol", "odrive", "--motor-ids", "1,64"}),
+           "sslbpinn-plant: node id 64 of joint 1: allowed 0..63"},
+          {with_bus({"--host-id=-1"}), "--host-id: -1; allowed: an integer in [0, 2047]"},
+          {with_bus({"--host-id", "2048"}), "--host-id: 2048; allowed: an integer in [0, 2047]"},
+          {with_bus({"--q0", "0.4"}), "--q0: At least 2 required but received 1"},
+          {with_bus({"--q0", "0.4,nan"}), "--q0: nan; allowed: a number in [-10000, 10000] [rad]"},
+          {with_bus({"--rate", "0"}),
+           "--rate: 0; allowed: a number in [1, 10000] [Hz] (a whole number of nanoseconds per period)"},
+          {with_bus({"--rate", "3000"}), "sslbpinn-plant: rate 3000 Hz: the period must be a whole number of nanoseconds"},
+          {with_bus({"--duration=-1"}), "--duration: -1; allowed: a number in [0, 1e7] [s] (0 = until SIGINT/SIGTERM)"},
+          {with_bus({"--snr-db=-1000"}), "--snr-db: -1000; allowed: a number in [0, 200] [dB]"},
+          {with_bus({"--seed=-1"}), "--seed: -1; allowed: an integer in [0, 18446744073709551615]"},
+          {with_bus({"--seed", "1.5"}), "--seed: 1.5; allowed: an integer in [0, 18446744073709551615]"},
+          {with_bus({"--drop-every", "1e9"}), "--drop-every: 1e9; allowed: an integer in [0, 1000000] (0 = none)"},
+          {with_bus({"--delay-us", "2000000"}),
+           "--delay-us: 2000000; allowed: an integer in [0, 1000000] (microseconds)"},
+          {with_bus({"--delay-from-s", "inf"}), "--delay-from-s: inf; allowed: a number in [0, 1e7] [s]"},
+          {with_bus({"--stop-after-s", "nan"}),
+           "--stop-after-s: nan; allowed: a number in [0, 1e7] [s] (omit for never)"},
+          {with_bus({"--error-frame-at-s=-2"}),
+           "--error-frame-at-s: -2; allowed: a number in [0, 1e7] [s] (omit for never)"},
+          {with_bus({"--watchdog-ms", "25.5"}), "--watchdog-ms: 25.5; allowed: an integer in [0, 60000] (0 = off)"},
+          {with_bus({"--summary", ""}), "--summary: \"\"; allowed: a file path"},
+          {with_bus({"--limits", "ak99"}), "--limits: ak99 not in {ak80-9,ak70-10}"},
+      });
+}
+
+// Valid values pass every check and get as far as opening the bus, which does not exist here.
+TEST(ProgramUsage, PlantValidFlagsReachTheBus) {
+  TempDir dir;
+  const Exit r = run(dir, SSLBPINN_PLANT_BIN,
+                    {"--bus", "can:sslbpinn_nx", "--motor-ids", "3,4", "--q0=-0.1,0.2", "--t-max", "60", "--rate",
+                     "500", "--seed", "18446744073709551615", "--stop-after-s", "1.5", "--duration", "0"});
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_EQ(r.output.rfind("sslbpinn-plant: --bus can:sslbpinn_nx: ", 0), 0u) << r.output;
+}
+
+}  // namespace
