@@ -40,8 +40,10 @@ if(SSLBPINN_NATIVE AND NOT CMAKE_CROSSCOMPILING)
   endif()
 endif()
 if(SSLBPINN_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
-  add_link_options(-fsanitize=address,undefined)
+  # GCC's "undefined" leaves out float-cast-overflow (a NaN or out-of-range double converted to int).
+  add_compile_options(-fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
 endif()
 if(SSLBPINN_TSAN)
   if(SSLBPINN_SANITIZE)
