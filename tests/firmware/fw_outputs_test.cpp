@@ -234,7 +234,8 @@ TEST(FwOutputs, ACanInterfaceInUseIsRefusedBeforeTheBusIsOpened) {
   const std::string iface = "lk" + std::to_string(::getpid() % 100000);
   const sslbpinn::firmware::ProcessLock held =
       sslbpinn::firmware::ProcessLock::acquire(sslbpinn::firmware::ProcessLock::can_interface_name(iface));
-  const FwRun r = run_fw(dir, {"--bus", "can:" + iface, "--duration", "3600"});
+  const FwRun r = run_fw(dir, {"--config", SSLBPINN_FW_CONFIG_DIR "/fw-vcan-mit.toml", "--bus", "can:" + iface,
+                               "--duration", "3600"});
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_NE(r.err.find("bus.interface " + iface + " is in use by "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find(" pid " + std::to_string(::getpid())), std::string::npos) << r.err;

@@ -160,6 +160,9 @@ TEST(WeightsFile, FilesOverTheLimitAreRefused) {
     ADD_FAILURE() << "no error";
   } catch (const ConfigError& e) {
     expect_contains(e.what(), {"/dev/zero", "holds more than 16777216 bytes"});
+  }
+}
+
 // What the check says about a weight set (empty when it passes).
 std::string projection_error(const WeightSet& w, const core::ControllerConfig<2>& c = {}) {
   try {
