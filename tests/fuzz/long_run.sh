@@ -11,11 +11,12 @@
 # BUILD_DIR/tests/fuzz/corpus/<target> (the next run starts from them), crashes go to
 # BUILD_DIR/tests/fuzz/artifacts/<target>/, the full output to BUILD_DIR/tests/fuzz/long/<target>.log.
 # Prints one line per target: executed inputs, inputs per second, corpus size, wall time, result.
+# MAX_TIME=S (environment) also stops each target after S seconds.
 # Exits non-zero if any target found a crash or a property violation.
 set -euo pipefail
 
 if (($# < 2)); then
-  sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'
   exit 2
 fi
 build=$1
@@ -43,6 +44,7 @@ while IFS=$'\t' read -r -a cmd; do
   for a in "${cmd[@]:1}"; do
     [[ $a == -max_total_time=* ]] || args+=("$a")
   done
+  [[ -z ${MAX_TIME:-} ]] || args+=("-max_total_time=$MAX_TIME")
   log=$build/tests/fuzz/long/$name.log
   t0=$(date +%s)
   if nice -n 19 "${args[@]}" -runs="$runs" >"$log" 2>&1; then result=ok; else result="FAILED (see $log)"; failed=1; fi
