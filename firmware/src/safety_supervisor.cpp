@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <csignal>
 #include <cstring>
 
 #include <string.h>  // sigabbrev_np
@@ -117,9 +118,19 @@ void SafetySupervisor::notice(std::int64_t tick, const char* text) noexcept {
 }
 
 namespace {
-const char* signal_name(int sig) noexcept {
-  const char* abbrev = sig > 0 ? sigabbrev_np(sig) : nullptr;
-  return abbrev != nullptr ? abbrev : "?";
+// "HUP", "RTMIN+3", ... (sigabbrev_np has no names for the real-time signals).
+struct SignalName {
+  char text[16];
+};
+SignalName signal_name(int sig) noexcept {
+  SignalName n{};
+  if (sig >= SIGRTMIN && sig <= SIGRTMAX) {
+    std::snprintf(n.text, sizeof n.text, "RTMIN+%d", sig - SIGRTMIN);
+  } else {
+    const char* abbrev = sig > 0 ? sigabbrev_np(sig) : nullptr;
+    std::snprintf(n.text, sizeof n.text, "%s", abbrev != nullptr ? abbrev : "?");
+  }
+  return n;
 }
 }  // namespace
 
@@ -127,7 +138,7 @@ bool SafetySupervisor::check(const Input& in, std::int64_t tick) noexcept {
   if (state_ != SupervisorState::running) {
     if (in.stop_signal && (state_ == SupervisorState::enabling || state_ == SupervisorState::init))
       return go(SupervisorState::safe_stop, StopReason::signal, -1, tick, "SIG%s (%d) while %s",
-                signal_name(in.signal_number), in.signal_number, to_string(state_).data());
+                signal_name(in.signal_number).text, in.signal_number, to_string(state_).data());
     return false;
   }
   const Limits& L = limits_;
@@ -195,7 +206,7 @@ bool SafetySupervisor::check(const Input& in, std::int64_t tick) noexcept {
   }
   if (in.stop_signal)
     return go(SupervisorState::safe_stop, StopReason::signal, -1, tick, "SIG%s (%d) received",
-              signal_name(in.signal_number), in.signal_number);
+              signal_name(in.signal_number).text, in.signal_number);
   if (in.shutdown) return go(SupervisorState::safe_stop, StopReason::shutdown, -1, tick, "end of the run");
   return false;
 }

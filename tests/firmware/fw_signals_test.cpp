@@ -163,6 +163,8 @@ void expect_stopped_by(int sig, int status, const json& stats, const Scratch& di
   EXPECT_NE(detail.find("(" + std::to_string(sig) + ") received"), std::string::npos) << detail;
   if (sig < SIGRTMIN) {
     EXPECT_EQ(detail, signal_name(sig) + " (" + std::to_string(sig) + ") received");
+  } else {
+    EXPECT_EQ(detail, "SIGRTMIN+" + std::to_string(sig - SIGRTMIN) + " (" + std::to_string(sig) + ") received");
   }
   EXPECT_EQ(stats["supervisor_state"], "safe-stop");
   EXPECT_EQ(stats["safe_stop_reason"], "signal");
