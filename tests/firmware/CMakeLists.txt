@@ -11,10 +11,14 @@ target_compile_definitions(controller_toml_test PRIVATE
 sslbpinn_add_test(fw_config_test SOURCES fw_config_test.cpp LIBS sslbpinn_fw)
 target_compile_definitions(fw_config_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 # The programs' command lines, run as processes.
-sslbpinn_add_test(program_usage_test SOURCES program_usage_test.cpp LIBS sslbpinn_config)
-add_dependencies(program_usage_test sslbpinn-fw sslbpinn-plant)
-target_compile_definitions(program_usage_test PRIVATE SSLBPINN_FW_BIN="$<TARGET_FILE:sslbpinn-fw>"
-  SSLBPINN_PLANT_BIN="$<TARGET_FILE:sslbpinn-plant>" SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
+# The programs run as processes: native builds only (a cross build's test under qemu-user cannot
+# exec a target binary without binfmt_misc).
+if(NOT CMAKE_CROSSCOMPILING)
+  sslbpinn_add_test(program_usage_test SOURCES program_usage_test.cpp LIBS sslbpinn_config)
+  add_dependencies(program_usage_test sslbpinn-fw sslbpinn-plant)
+  target_compile_definitions(program_usage_test PRIVATE SSLBPINN_FW_BIN="$<TARGET_FILE:sslbpinn-fw>"
+    SSLBPINN_PLANT_BIN="$<TARGET_FILE:sslbpinn-plant>" SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
+endif()
 sslbpinn_add_test(safety_supervisor_test SOURCES safety_supervisor_test.cpp LIBS sslbpinn_fw)
 sslbpinn_add_test(telemetry_ring_test SOURCES telemetry_ring_test.cpp LIBS sslbpinn_fw Threads::Threads
   LABELS unit threads)
@@ -29,12 +33,14 @@ sslbpinn_add_test(control_loop_hold_test SOURCES control_loop_hold_test.cpp LIBS
 target_compile_definitions(control_loop_hold_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 sslbpinn_add_test(telemetry_writer_test SOURCES telemetry_writer_test.cpp LIBS sslbpinn_fw)
 target_compile_definitions(telemetry_writer_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
-# sslbpinn-fw run as a process (behind the cross build's emulator, if any).
-sslbpinn_add_test(fw_outputs_test SOURCES fw_outputs_test.cpp LIBS sslbpinn_config nlohmann_json::nlohmann_json)
-add_dependencies(fw_outputs_test sslbpinn-fw)
-string(JOIN "|" _fw_command ${CMAKE_CROSSCOMPILING_EMULATOR} "$<TARGET_FILE:sslbpinn-fw>")
-target_compile_definitions(fw_outputs_test PRIVATE SSLBPINN_FW_COMMAND="${_fw_command}"
-  SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
+# sslbpinn-fw run as a process: native builds only, like program_usage_test (what it checks of
+# files and locks does not depend on the ISA; the unit tests of the pieces run everywhere).
+if(NOT CMAKE_CROSSCOMPILING)
+  sslbpinn_add_test(fw_outputs_test SOURCES fw_outputs_test.cpp LIBS sslbpinn_config nlohmann_json::nlohmann_json)
+  add_dependencies(fw_outputs_test sslbpinn-fw)
+  target_compile_definitions(fw_outputs_test PRIVATE SSLBPINN_FW_COMMAND="$<TARGET_FILE:sslbpinn-fw>"
+    SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
+endif()
 # Tests whose premise is real-time speed (1 and 10 kHz on the wall clock, a plant thread on real
 # time) carry the label realtime as well: the sanitizer and emulated test presets leave it out
 # (under load the emulated 1 kHz run once skipped 50 periods on its third tick and hit the torque
