@@ -64,6 +64,7 @@ struct ControlLoop::Impl {
   std::int64_t prev_wake_ns = -1;
   std::uint64_t transitions_seen = 0;
   bool late = false;              // the previous tick overran
+  bool just_enabled = false;      // the next read returns what the enable's confirmation took in
   bool stop_pending = false;
   std::string stop_log;
 
@@ -123,6 +124,7 @@ bool ControlLoop::enable() {
   m.supervisor.enable_result(st.ok(), m.tick, st.ok() ? m.backend->name().data() : detail);
   m.publish_transitions();
   m.stop_pending = !st.ok();
+  m.just_enabled = st.ok();
   return st.ok();
 }
 
@@ -141,9 +143,13 @@ void ControlLoop::tick(std::int64_t deadline_ns, std::int64_t wake_ns, std::int6
   m.backend->read(deadline_ns + m.read_timeout_ns, fb);
   // Feedback that is fresh by the driver's count but was received too long ago (a reply that
   // missed its deadline and is read one tick late) is stale.
+  // The first read after an enable returns the replies the enable sequence confirmed within its
+  // own deadline; however late the loop resumes after it, they are not a missed reply.
   const std::int64_t read_end = m.clock->now_ns();
-  for (std::size_t j = 0; j < 2; ++j)
-    if (fb.rx_time_ns[j] != 0 && read_end - fb.rx_time_ns[j] > m.max_age_ns) fb.stale_mask |= 1u << j;
+  if (!m.just_enabled)
+    for (std::size_t j = 0; j < 2; ++j)
+      if (fb.rx_time_ns[j] != 0 && read_end - fb.rx_time_ns[j] > m.max_age_ns) fb.stale_mask |= 1u << j;
+  m.just_enabled = false;
 
   // The controller never integrates a long gap in one step: the state it would integrate over is
   // gone, and the weights would jump.

@@ -3,6 +3,7 @@
 // safe-stop still ends with the run's duration. Deterministic: no real time involved.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -168,4 +169,49 @@ TEST(ControlLoopHold, AReenableRequestWhileRunningIsDroppedNotRemembered) {
     if (t.tick == 100 && t.from == fw::SupervisorState::running && t.to == fw::SupervisorState::running)
       logged = t.text() == "re-enable request (SIGUSR1) while running: dropped";
   EXPECT_TRUE(logged);
+}
+
+namespace {
+// The in-process plant whose feedback is `old_ns` old on the reads listed.
+class AgedBackend final : public fw::Backend {
+ public:
+  AgedBackend(const fw::FwConfig& cfg, const hal::Clock& clock, std::vector<std::int64_t> aged_reads)
+      : sim_(cfg, clock), clock_(&clock), aged_(std::move(aged_reads)) {}
+  [[nodiscard]] std::string_view name() const noexcept override { return "aged"; }
+  hal::ActuatorStatus enable(std::int64_t d) noexcept override { return sim_.enable(d); }
+  hal::ActuatorStatus disable(std::int64_t d) noexcept override { return sim_.disable(d); }
+  void read(std::int64_t d, fw::BackendFeedback& out) noexcept override {
+    sim_.read(d, out);
+    if (std::find(aged_.begin(), aged_.end(), reads++) != aged_.end())
+      out.rx_time_ns = {clock_->now_ns() - 5'000'000, clock_->now_ns()};
+  }
+  void write(const std::array<double, 2>& tau, double dt) noexcept override { sim_.write(tau, dt); }
+  [[nodiscard]] std::vector<std::pair<std::string, std::uint64_t>> counters() const override { return {}; }
+  std::int64_t reads = 0;
+
+ private:
+  fw::SimBackend sim_;
+  const hal::Clock* clock_;
+  std::vector<std::int64_t> aged_;
+};
+}  // namespace
+
+TEST(ControlLoopHold, FeedbackOlderThanTheMaxAgeIsStaleButNotTheEnablesConfirmation) {
+  fw::FwConfig cfg = hold_config();
+  cfg.loop.duration = 0.1;
+  fw::LoopRequests rq;
+  VirtualClock clock;
+  // Joint 0's feedback is 5 ms old on the first read (what the enable confirmed) and on read 50.
+  AgedBackend b(cfg, clock, {0, 50});
+  fw::ControlLoop loop(cfg, b, clock);
+  loop.set_weights(small_weights(loop.weight_counts()));
+  ASSERT_TRUE(loop.enable());
+  loop.run(rq);
+  EXPECT_EQ(loop.supervisor().reason(), fw::StopReason::shutdown);
+  EXPECT_EQ(loop.stats().stale_ticks.load(), 1U);
+  fw::TickRecord r;
+  std::vector<std::int64_t> stale;
+  while (loop.ticks().pop(r))
+    if (r.stale_mask != 0) stale.push_back(r.tick);
+  EXPECT_EQ(stale, std::vector<std::int64_t>{50});
 }
