@@ -41,12 +41,8 @@ sslbpinn_add_fuzzer(fuzz_candump SOURCES fuzz_candump.cpp DICT candump.dict)
 target_include_directories(fuzz_candump PRIVATE ${PROJECT_SOURCE_DIR}/tests/hil)
 sslbpinn_add_fuzzer(fuzz_controller_toml SOURCES fuzz_controller_toml.cpp
   LIBS sslbpinn_config tomlplusplus::tomlplusplus DICT toml.dict SEEDS firmware/config)
-# fw_config.cpp is compiled here rather than linking sslbpinn_fw: the parser needs the
-# configuration library and hal only, not the loop and its backends.
-sslbpinn_add_fuzzer(fuzz_fw_config SOURCES fuzz_fw_config.cpp ${PROJECT_SOURCE_DIR}/firmware/src/fw_config.cpp
-  LIBS sslbpinn_config sslbpinn_hal tomlplusplus::tomlplusplus DICT toml.dict
-  SEEDS firmware/config tests/hil/config)
+sslbpinn_add_fuzzer(fuzz_fw_config SOURCES fuzz_fw_config.cpp LIBS sslbpinn_fw tomlplusplus::tomlplusplus
+  DICT toml.dict SEEDS firmware/config tests/hil/config)
 sslbpinn_add_fuzzer(fuzz_weights SOURCES fuzz_weights.cpp
   LIBS sslbpinn_config tomlplusplus::tomlplusplus DICT toml.dict)
-sslbpinn_add_fuzzer(fuzz_seeds SOURCES fuzz_seeds.cpp ${PROJECT_SOURCE_DIR}/firmware/sim/seeds.cpp)
-target_include_directories(fuzz_seeds PRIVATE ${PROJECT_SOURCE_DIR}/firmware/sim)
+sslbpinn_add_fuzzer(fuzz_seeds SOURCES fuzz_seeds.cpp LIBS sslbpinn_simapp)
