@@ -85,7 +85,7 @@ void claim_run_outputs(const std::string& base, const char* flag, const char* ex
 }  // namespace
 
 int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
-  CLI::App app{"sslbpinn-sim: the SS-LbPINN paper's two-link simulation (MATH.md sections 5 and 6).\n"
+  CLI::App app{"sslbpinn-sim: the SS-LbPINN paper's two-link simulation and its metrics (README: The simulation).\n"
                "Runs SS-LbPINN and the baseline closed loop for each seed, prints the paper's table beside\n"
                "ours (mean +- sd over seeds) and writes the optional outputs.",
                "sslbpinn-sim"};

@@ -1,4 +1,4 @@
-// The run metrics of MATH.md sections 5 and 6: RMS of norms over the run, their per-entry form,
+// The run metrics of the paper's simulation: RMS of norms over the run, their per-entry form,
 // and the statistics across seeds.
 #pragma once
 

@@ -41,7 +41,8 @@ class Backend {
   // in-process plant follows its clock instead and holds the torque until the next write).
   virtual void write(const std::array<double, 2>& tau, double dt) noexcept = 0;
   // After a stop for a bus reason: drop whatever still waits in the interface's TX queue, so no
-  // stale command reaches the motors later (CAN.md section 3). Returns what was done.
+  // stale command reaches the motors later (a queue kept while the drives did not ACK is sent the
+  // moment the bus returns). Returns what was done.
   virtual std::string flush_tx_queue() { return "nothing queued"; }
   // The backend's counters (name, value) for the exit summary and the stats JSON.
   [[nodiscard]] virtual std::vector<std::pair<std::string, std::uint64_t>> counters() const = 0;

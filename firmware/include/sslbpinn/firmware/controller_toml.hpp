@@ -36,7 +36,7 @@ inline constexpr ValueRange kAngularVelocityRange{-1e4, 1e4, false, "rad/s"};
 // U(-b, b) initial weights; the draw must also lie inside the projection's ball (weights_file.hpp).
 inline constexpr ValueRange kWeightInitBoundRange{0.0, 1e6, false, ""};
 
-// How a simulation run is set up (MATH.md section 5).
+// How a simulation run is set up (the paper's simulation: rate, duration, noise, initial state).
 struct SimulationOptions {
   double duration = 50.0;   // [s]
   double rate = 1000.0;     // controller rate [Hz]; dt = 1 / rate
