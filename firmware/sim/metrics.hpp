@@ -1,5 +1,5 @@
 // The run metrics of the paper's simulation: RMS of norms over the run, their per-entry form,
-// and the statistics across seeds.
+// and the statistics across seeds (docs/math.md, section 6).
 #pragma once
 
 #include <array>

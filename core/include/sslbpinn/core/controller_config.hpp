@@ -1,4 +1,4 @@
-// Gains and named options of the SS-LbPINN controller, with their validation.
+// Gains and named options of the SS-LbPINN controller, with their validation (docs/math.md).
 #pragma once
 
 #include <cmath>

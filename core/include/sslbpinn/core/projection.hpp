@@ -1,4 +1,5 @@
-// Smooth projection of an update onto the ball |theta| <= theta_bar (Krstic et al. 1995, App. E).
+// Smooth projection of an update onto the ball |theta| <= theta_bar (Krstic et al. 1995, App. E;
+// docs/math.md, section 5).
 #pragma once
 
 #include <algorithm>

@@ -1,4 +1,5 @@
-// Fully connected tanh network with compile-time shapes: forward pass and its derivatives.
+// Fully connected tanh network with compile-time shapes: forward pass and its derivatives
+// (conventions: docs/math.md, section 2).
 //
 //   Phi(x, theta) = v_K^T phi_K( ... v_1^T phi_1( v_0^T [x; 1] ) ),   phi_j(z) = [tanh(z); 1]
 //

@@ -1,4 +1,5 @@
-// MIT-mode (mini-cheetah / CubeMars AK) command, reply and special-frame codec: pure functions over frames.
+// MIT-mode (mini-cheetah / CubeMars AK) command, reply and special-frame codec: pure functions over frames
+// (the frame layouts: docs/can.md, section 1).
 #pragma once
 
 #include <cstdint>

@@ -1,4 +1,5 @@
-// ODrive "CAN Simple" (firmware 0.6) codec: little-endian frames for the messages the runtime uses.
+// ODrive "CAN Simple" (firmware 0.6) codec: little-endian frames for the messages the runtime uses
+// (docs/can.md, section 2).
 #pragma once
 
 #include <cstdint>
