@@ -6,12 +6,17 @@
 # Reports per part: ticks against the expected count, overruns and their causes as the stats
 # JSON has them (skipped periods, late and stale ticks, ...), compute time and wake-up latency
 # percentiles, the backend's counters, and the process's memory (VmRSS, VmHWM) and open file
-# descriptors at the start and at the end of the run (sampled every second).
+# descriptors at the start and at the end of the run (sampled every second). Where cyclictest
+# (rt-tests) is installed and the loop runs real-time, cyclictest runs beside each part for the
+# same time at the same priority, so a stop for a stall can be laid against the host's own
+# wake-up latency in the same run.
 #
 # Usage: soak.sh [DURATION_S] [SSLBPINN_FW] [SSLBPINN_PLANT]
 #   e.g. firmware/bench/soak.sh 3600 build/release/firmware/sslbpinn-fw build/release/sim_hal/plant/sslbpinn-plant
 # Environment: NO_RT=1 passes --no-rt (no mlockall/SCHED_FIFO); KEEP=DIR keeps the logs, the
-# stats JSON and the samples in DIR (default: a temporary directory, removed at exit).
+# stats JSON and the samples in DIR (default: a temporary directory, removed at exit);
+# SIM_CONFIG=FILE the configuration of the sim part (default firmware/config/fw-sim.toml; on a
+# host that pauses for tens of ms, firmware/bench/fw-soak.toml rides through the pauses).
 set -euo pipefail
 DURATION=${1:-60}
 FW=${2:-build/release/firmware/sslbpinn-fw}
@@ -63,8 +68,16 @@ run_fw() {
     >"$OUT/$name.log" 2>&1 &
   pid=$!
   sample "$pid" "$OUT/$name.samples" &
+  local ct=
+  if [[ -z ${NO_RT:-} ]] && command -v cyclictest >/dev/null; then
+    # Histogram in 1 us buckets up to 10 ms; beyond it only the count and the maximum.
+    cyclictest -q -m -p 80 -i 1000 -D "${DURATION%.*}" -h 10000 >"$OUT/$name.cyclictest" 2>&1 &
+    ct=$!
+  fi
   rc=0
   wait "$pid" || rc=$?
+  # The loop may stop early (a safe stop): so does cyclictest, for the same span.
+  [[ -z $ct ]] || kill -INT "$ct" 2>/dev/null || true
   wait || true
   report "$name" "$rc"
 }
@@ -125,6 +138,23 @@ if rows:
     print(f"  fds:     {first[3]} -> {last[3]}, threads {first[4]} -> {last[4]} ({len(rows)} samples)")
 else:
     print("  memory:  no samples (the process ended within a second)")
+try:
+    buckets, total, over, mx = [], 0, 0, None
+    for l in open(f"{out}/{name}.cyclictest"):
+        f = l.split()
+        if l.startswith("# Max Latencies:"): mx = int(f[3])
+        elif l.startswith("# Histogram Overflows:"): over = int(f[3])
+        elif l.startswith("# Total:"): total = int(f[2])
+        elif len(f) == 2 and not l.startswith("#"): buckets.append((int(f[0]), int(f[1])))
+    n, acc, p99 = sum(c for _, c in buckets) + over, 0, None
+    for us, c in buckets:
+        acc += c
+        if p99 is None and acc >= 0.99 * n: p99 = us
+    late = sum(c for us, c in buckets if us >= 1000) + over
+    print(f"  cyclictest beside it: {n} wake-ups, p99 {p99} us, max {mx} us, {late} at 1 ms or later "
+          f"({over} beyond 10 ms)")
+except (OSError, ValueError, IndexError):
+    pass
 EOF
 }
 

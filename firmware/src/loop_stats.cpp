@@ -44,7 +44,7 @@ double LatencyHistogram::percentile_us(double q) const noexcept {
 }
 
 Percentiles LatencyHistogram::percentiles() const noexcept {
-  return {percentile_us(0.50), percentile_us(0.99), static_cast<double>(max_ns()) / 1000.0};
+  return {percentile_us(0.50), percentile_us(0.99), static_cast<double>(max_ns()) / 1000.0, percentile_us(0.999)};
 }
 
 Percentiles window_percentiles(const std::array<std::uint64_t, LatencyHistogram::kBins>& now,
@@ -57,7 +57,8 @@ Percentiles window_percentiles(const std::array<std::uint64_t, LatencyHistogram:
     if (d > 0) top = i;
   }
   const auto bins = [&](std::size_t i) { return now[i] - before[i]; };
-  return {percentile_of(bins, total, 0.50), percentile_of(bins, total, 0.99), static_cast<double>(top)};
+  return {percentile_of(bins, total, 0.50), percentile_of(bins, total, 0.99), static_cast<double>(top),
+          percentile_of(bins, total, 0.999)};
 }
 
 void LoopStats::record_period(std::int64_t interval_ns, std::int64_t period_ns) noexcept {
@@ -78,7 +79,7 @@ std::string stats_json(const LoopStats& s, std::string_view supervisor_state, st
                        const std::string& extra_members) {
   const auto pct = [](const LatencyHistogram& h) {
     const Percentiles p = h.percentiles();
-    return nlohmann::json{{"p50", p.p50}, {"p99", p.p99}, {"max", p.max}};
+    return nlohmann::json{{"p50", p.p50}, {"p99", p.p99}, {"p999", p.p999}, {"max", p.max}};
   };
   nlohmann::json j;
   j["ticks"] = s.ticks.load();

@@ -1,12 +1,16 @@
-// Benchmarks: one controller step (both methods), the network pieces, one plant RK4 step.
+// Benchmarks: one controller step (both methods), the network pieces, one plant RK4 step, and the
+// anchors (the core's reference forms and the literal dynamic-size step) in one table.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <functional>
 #include <random>
 #include <vector>
 
 #include <catch2/catch.hpp>
 
+#include "literal_controller.hpp"
 #include "sslbpinn/core/controller.hpp"
 #include "sslbpinn/core/trajectory.hpp"
 #include "sslbpinn/sim_hal/rigid_body_sim.hpp"
@@ -125,4 +129,71 @@ TEST_CASE("controller step distribution in the closed loop", "[controller][distr
                 method == core::Method::sslbpinn ? "SS-LbPINN" : "baseline", ns.size(), q(0.5), q(0.99), ns.back());
     CHECK(ns.front() > 0.0);
   }
+}
+
+// The anchors, in the same process on the same inputs: the core's step, the core's explicit-
+// Jacobian reference forms, and the literal dynamic-size step (literal_controller.hpp, the code a
+// reader of the paper would write). Median and p99 of each, and the ratio to the core's step.
+TEST_CASE("anchors: the core against its reference forms and the literal step", "[anchors]") {
+  Scene s(core::Method::sslbpinn);
+  const core::JointState<2> m{s.plant.q(), s.plant.qd()};
+  const core::DesiredSample<2> d = s.traj.sample(s.t);
+  const Ctl::Weights w = s.ctl.weights();
+  const Ctl::WeightRates rates = s.ctl.weight_rates();
+  bench::LiteralController lit(2, true, Eigen::VectorXd(core::ControllerConfig<2>{}.gains.xi));
+  lit.reset(w.M, w.C, w.F);
+  Ctl::NetM::Cache cache;
+  (void)Ctl::NetM::forward(w.M, m.q, cache);
+
+  // Each variant on a fresh copy of the same state, alternated sample by sample.
+  struct Variant {
+    const char* name;
+    std::function<double()> run;
+    std::vector<double> ns;
+  };
+  std::vector<Variant> variants;
+  variants.push_back({"core step (SS-LbPINN)", [&] { Ctl c = s.ctl; return c.step(m, d, 1e-3)(0); }, {}});
+  variants.push_back({"explicit J_M, J_C, J_F (core reference)", [&] {
+                        return Ctl::NetM::weight_jacobian(w.M, m.q)(0, 0) +
+                               Ctl::NetC::weight_jacobian(w.C, (Eigen::Vector4d() << m.q, m.qd).finished())(0, 0) +
+                               Ctl::NetF::weight_jacobian(w.F, m.qd)(0, 0);
+                      }, {}});
+  variants.push_back({"explicit dJ_M/dt (core reference)",
+                      [&] { return Ctl::NetM::weight_jacobian_dot(w.M, m.q, m.qd, rates.M)(0, 0); }, {}});
+  variants.push_back({"literal step (dynamic size, explicit kron, J and dJ/dt)", [&] {
+                        bench::LiteralController l = lit;
+                        return l.step(m.q, m.qd, d.q, d.qd, d.qdd, 1e-3)(0);
+                      }, {}});
+  // The core's baseline alongside: the other method's cost on the same state.
+  Scene b(core::Method::baseline);
+  variants.push_back({"core step (baseline)", [&] { Ctl c = b.ctl; return c.step(m, d, 1e-3)(0); }, {}});
+  // The copy of the object is part of every sample; time it alone to take it out.
+  variants.push_back({"copy of the core controller (subtracted from the core rows)", [&] {
+                        Ctl c = s.ctl;
+                        return c.ehat();
+                      }, {}});
+
+  double sink = 0.0;
+  const int samples = 2000;
+  for (int k = 0; k < samples; ++k)
+    for (Variant& v : variants) {
+      const auto t0 = std::chrono::steady_clock::now();
+      sink += v.run();
+      const auto t1 = std::chrono::steady_clock::now();
+      v.ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+    }
+  const auto stat = [](std::vector<double> ns, double f) {
+    std::sort(ns.begin(), ns.end());
+    return ns[static_cast<std::size_t>(f * static_cast<double>(ns.size() - 1))];
+  };
+  const double copy = stat(variants.back().ns, 0.5);
+  const double core_step = stat(variants[0].ns, 0.5) - copy;
+  std::printf("%-62s %12s %12s %10s\n", "variant (same state, alternated)", "median [ns]", "p99 [ns]", "/ core");
+  for (std::size_t i = 0; i < variants.size(); ++i) {
+    const bool core_row = i == 0 || i == 4;
+    const double med = stat(variants[i].ns, 0.5) - (core_row ? copy : 0.0);
+    const double p99 = stat(variants[i].ns, 0.99) - (core_row ? copy : 0.0);
+    std::printf("%-62s %12.0f %12.0f %10.1f\n", variants[i].name, med, p99, med / core_step);
+  }
+  CHECK(std::isfinite(sink));
 }

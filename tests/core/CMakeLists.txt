@@ -5,6 +5,8 @@ sslbpinn_add_test(controller_test SOURCES controller_test.cpp LIBS sslbpinn_core
 sslbpinn_add_test(no_allocation_test SOURCES no_allocation_test.cpp LIBS sslbpinn_core)
 sslbpinn_add_test(golden_vectors_test SOURCES golden_vectors_test.cpp
                   LIBS sslbpinn_core sslbpinn_sim_hal nlohmann_json::nlohmann_json)
+# The literal dynamic-size form (also the benchmark's anchor) against the core.
+sslbpinn_add_test(literal_controller_test SOURCES literal_controller_test.cpp LIBS sslbpinn_core sslbpinn_sim_hal)
 sslbpinn_add_test(closed_loop_test SOURCES closed_loop_test.cpp LIBS sslbpinn_core sslbpinn_sim_hal
                   LABELS unit closed_loop)
 

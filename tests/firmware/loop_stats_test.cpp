@@ -33,6 +33,14 @@ TEST(LoopStats, SkewedDistribution) {
   EXPECT_EQ(h->percentile_us(0.50), 3.0);
   EXPECT_EQ(h->percentile_us(0.98), 3.0);
   EXPECT_EQ(h->percentile_us(0.99), 40.0);
+  // p99.9: 999 of 1000 samples at or below 40 us, the last one at 900 us.
+  h->reset();
+  for (int i = 0; i < 990; ++i) h->record_ns(3000);
+  for (int i = 0; i < 9; ++i) h->record_ns(40000);
+  h->record_ns(900000);
+  EXPECT_EQ(h->percentiles().p99, 3.0);
+  EXPECT_EQ(h->percentiles().p999, 40.0);
+  EXPECT_EQ(h->percentile_us(1.0), 900.0);
 }
 
 TEST(LoopStats, WindowPercentiles) {
@@ -64,6 +72,7 @@ TEST(LoopStats, JitterAndJson) {
   EXPECT_EQ(j["ticks"], 42);
   EXPECT_EQ(j["overruns"], 1);
   EXPECT_EQ(j["latency_us"]["p50"], 12.0);
+  EXPECT_EQ(j["latency_us"]["p999"], 12.0);
   EXPECT_EQ(j["latency_us"]["max"], 12.0);
   EXPECT_EQ(j["compute_us"]["p99"], 3.0);
   EXPECT_EQ(j["supervisor_state"], "safe-stop");

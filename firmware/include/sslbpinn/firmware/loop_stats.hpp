@@ -14,6 +14,7 @@ namespace sslbpinn::firmware {
 
 struct Percentiles {
   double p50 = 0.0, p99 = 0.0, max = 0.0;  // [us]
+  double p999 = 0.0;                       // [us] the 99.9th percentile
 };
 
 class LatencyHistogram {

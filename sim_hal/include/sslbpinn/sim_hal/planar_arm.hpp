@@ -7,6 +7,13 @@
 
 #include "sslbpinn/core/types.hpp"
 
+// GCC 12 reports the links' indices of a one-link arm as out of bounds (2^64 - 2^31) after
+// unrolling the loops below; every index is in [0, N).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Warray-bounds"
+#endif
+
 namespace sslbpinn::sim {
 
 template <int N>
@@ -114,3 +121,7 @@ inline PlanarArm<3> three_link_arm() {
 }
 
 }  // namespace sslbpinn::sim
+
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
