@@ -19,6 +19,7 @@ sslbpinn_warnings(sslbpinn_config)
 # The real-time runtime: configuration, supervisor, telemetry, statistics, loop and backends.
 add_library(sslbpinn_fw STATIC
   src/fw_config.cpp
+  src/config_plan.cpp
   src/joint_limits.cpp
   src/safety_supervisor.cpp
   src/loop_stats.cpp

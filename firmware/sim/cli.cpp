@@ -85,7 +85,7 @@ void claim_run_outputs(const std::string& base, const char* flag, const char* ex
 }  // namespace
 
 int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
-  CLI::App app{"sslbpinn-sim: the SS-LbPINN paper's two-link simulation and its metrics (README: The simulation).\n"
+  CLI::App app{"sslbpinn-sim: the SS-LbPINN paper's two-link simulation and its metrics (docs/math.md, section 6).\n"
                "Runs SS-LbPINN and the baseline closed loop for each seed, prints the paper's table beside\n"
                "ours (mean +- sd over seeds) and writes the optional outputs.",
                "sslbpinn-sim"};
@@ -161,9 +161,10 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
   std::optional<firmware::WeightSet> initial;
   fs::path python, script;
   try {
-    // Defaults, then the config file, then the preset, then the flags.
+    // Defaults, then the config file, then the preset, then the flags; validated once, after them.
     firmware::RuntimeConfig cfg;
-    if (!config_file.empty()) cfg = firmware::load_config(config_file);
+    if (!config_file.empty()) cfg = firmware::read_config_file(config_file);
+    const bool overridden = preset == "paper-levels" || *o_duration || *o_rate || *o_snr || no_noise;
     if (preset == "paper-levels") cfg.plant.fs1 = cfg.plant.fs2 = 0.0;
     if (*o_duration) cfg.simulation.duration = duration;
     if (*o_rate) cfg.simulation.rate = rate;
@@ -172,7 +173,9 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
       cfg.simulation.noise = true;
     }
     if (no_noise) cfg.simulation.noise = false;
-    firmware::validate(cfg, config_file.empty() ? std::string("command line") : config_file + " + command line");
+    firmware::validate(cfg, config_file.empty() ? std::string("command line")
+                            : overridden        ? config_file + " with the command line"
+                                                : config_file);
 
     try {
       summary.seeds = parse_seeds(seeds_text);

@@ -1,23 +1,12 @@
 // MotorDriver over a CanBus behind the Backend interface (see can_backend.hpp).
 #include "sslbpinn/firmware/can_backend.hpp"
 
-#include <cerrno>
-#include <cstring>
-
-#include <net/if.h>
-#include <sys/ioctl.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
-#include "sslbpinn/hal/can_link.hpp"
-
 namespace sslbpinn::firmware {
 
-hal::Result<std::unique_ptr<CanBackend>> CanBackend::create(hal::CanBus& bus, const FwConfig& config,
-                                                             std::string ifname) {
+hal::Result<std::unique_ptr<CanBackend>> CanBackend::create(hal::CanBus& bus, const FwConfig& config) {
   hal::Result<hal::MotorDriver> d = hal::MotorDriver::create(bus, motor_driver_config(config));
   if (!d) return d.error();
-  return std::unique_ptr<CanBackend>(new CanBackend(bus, std::move(d).value(), std::move(ifname)));
+  return std::unique_ptr<CanBackend>(new CanBackend(bus, std::move(d).value()));
 }
 
 hal::ActuatorStatus CanBackend::enable(std::int64_t deadline_ns) noexcept {
@@ -58,14 +47,7 @@ void CanBackend::write(const std::array<double, 2>& tau, double) noexcept {
     fault_ = st;
 }
 
-std::string CanBackend::flush_tx_queue() {
-  if (ifname_.empty()) return "in-process bus: no interface queue to flush";
-  // Over rtnetlink: the service unit's RestrictAddressFamilies has no AF_INET for SIOCSIFFLAGS.
-  const hal::Error e = hal::flush_link_queue(ifname_);
-  if (e.message.empty()) return "flushed the TX queue of " + ifname_ + " (link down/up)";
-  return "warning: could not flush the TX queue of " + ifname_ + " (" + e.message + "); before re-enabling run: ip link set " +
-         ifname_ + " down && ip link set " + ifname_ + " up";
-}
+std::string CanBackend::flush_tx_queue() { return bus_->flush_tx_queue(); }
 
 std::vector<std::pair<std::string, std::uint64_t>> CanBackend::counters() const {
   const hal::ActuatorCounters& c = driver_.counters();

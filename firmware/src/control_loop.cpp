@@ -6,6 +6,7 @@
 
 #include "sslbpinn/core/controller.hpp"
 #include "sslbpinn/core/trajectory.hpp"
+#include "sslbpinn/firmware/config_plan.hpp"
 
 namespace sslbpinn::firmware {
 namespace {
@@ -25,8 +26,8 @@ bool finite(const BackendFeedback& f) noexcept {
   return std::isfinite(f.q[0]) && std::isfinite(f.q[1]) && std::isfinite(f.qd[0]) && std::isfinite(f.qd[1]);
 }
 
-SafetySupervisor::Limits supervisor_limits(const FwConfig& c) {
-  SafetySupervisor::Limits l;
+SafetySupervisor<kFwJoints>::Limits supervisor_limits(const FwConfig& c) {
+  SafetySupervisor<kFwJoints>::Limits l;
   l.stale_ticks = c.safety.stale_ticks;
   l.overrun_budget = c.safety.overrun_budget;
   l.overrun_window_ticks = std::max<std::int64_t>(1, std::llround(c.safety.overrun_window * c.loop.rate));
@@ -40,6 +41,7 @@ SafetySupervisor::Limits supervisor_limits(const FwConfig& c) {
     l.velocity_max[j] = c.joints[j].velocity_max;
     l.position_min[j] = c.joints[j].position_min;
     l.position_max[j] = c.joints[j].position_max;
+    std::snprintf(l.names[j].data(), l.names[j].size(), "%s", c.joints[j].name.c_str());
   }
   return l;
 }
@@ -52,7 +54,7 @@ struct ControlLoop::Impl {
   hal::Clock* clock;
   Ctl controller;
   core::PaperTrajectory<2> trajectory;
-  SafetySupervisor supervisor;
+  SafetySupervisor<kFwJoints> supervisor;
   LoopStats stats;
   TickRing ring;
   EventRing events;
@@ -91,11 +93,7 @@ ControlLoop::ControlLoop(const FwConfig& config, Backend& backend, hal::Clock& c
     : impl_(std::make_unique<Impl>(config, backend, clock)) {}
 ControlLoop::~ControlLoop() = default;
 
-WeightCounts ControlLoop::weight_counts() const {
-  return {static_cast<std::size_t>(Ctl::NetM::kParams), static_cast<std::size_t>(Ctl::NetC::kParams),
-          static_cast<std::size_t>(Ctl::NetF::kParams),
-          impl_->cfg.runtime.controller.gravity_net ? static_cast<std::size_t>(Ctl::NetG::kParams) : 0u};
-}
+WeightCounts ControlLoop::weight_counts() const { return firmware::weight_counts(impl_->cfg); }
 
 void ControlLoop::set_weights(const WeightSet& w) {
   Ctl::Weights cw;
@@ -173,7 +171,7 @@ void ControlLoop::tick(std::int64_t deadline_ns, std::int64_t wake_ns, std::int6
     tau = {u(0), u(1)};
   }
 
-  SafetySupervisor::Input in;
+  SafetySupervisor<kFwJoints>::Input in;
   in.q = fb.q;
   in.qd = fb.qd;
   in.tau = tau;
@@ -309,7 +307,7 @@ void ControlLoop::run(LoopRequests& rq) {
   }
 }
 
-const SafetySupervisor& ControlLoop::supervisor() const noexcept { return impl_->supervisor; }
+const SafetySupervisor<kFwJoints>& ControlLoop::supervisor() const noexcept { return impl_->supervisor; }
 LoopStats& ControlLoop::stats() noexcept { return impl_->stats; }
 TickRing& ControlLoop::ticks() noexcept { return impl_->ring; }
 EventRing& ControlLoop::events() noexcept { return impl_->events; }

@@ -95,12 +95,18 @@ std::string read_text_file(const std::filesystem::path& file, std::size_t max_by
   return text;
 }
 
-RuntimeConfig parse_config(std::string_view text, const std::string& source, const RuntimeConfig& base) {
-  return detail::parse_config_tables(detail::parse_document(text, source), source, base);
+RuntimeConfig read_config(std::string_view text, const std::string& source, const RuntimeConfig& base) {
+  return detail::read_config_tables(detail::parse_document(text, source), source, base);
 }
 
-RuntimeConfig detail::parse_config_tables(const toml::table& root, const std::string& source,
-                                          const RuntimeConfig& base) {
+RuntimeConfig parse_config(std::string_view text, const std::string& source, const RuntimeConfig& base) {
+  RuntimeConfig c = read_config(text, source, base);
+  validate(c, source);
+  return c;
+}
+
+RuntimeConfig detail::read_config_tables(const toml::table& root, const std::string& source,
+                                         const RuntimeConfig& base) {
   static const char* const kTables[] = {"gains", "projection", "options", "plant", "simulation"};
   for (auto&& [k, v] : root) {
     bool known = false;
@@ -191,8 +197,11 @@ RuntimeConfig detail::parse_config_tables(const toml::table& root, const std::st
     r.number("weight_init_bound", s.weight_init_bound);
     r.reject_unknown();
   }
-  validate(c, source);
   return c;
+}
+
+RuntimeConfig read_config_file(const std::filesystem::path& file, const RuntimeConfig& base) {
+  return read_config(read_text_file(file), file.string(), base);
 }
 
 RuntimeConfig load_config(const std::filesystem::path& file, const RuntimeConfig& base) {

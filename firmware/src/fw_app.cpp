@@ -13,6 +13,7 @@
 
 #include "sslbpinn/firmware/can_backend.hpp"
 #include "sslbpinn/firmware/cli_checks.hpp"
+#include "sslbpinn/firmware/config_plan.hpp"
 #include "sslbpinn/firmware/control_loop.hpp"
 #include "sslbpinn/firmware/fw_resources.hpp"
 #include "sslbpinn/firmware/output_file.hpp"
@@ -43,7 +44,22 @@ WeightSet random_weights(std::uint64_t seed, double bound, const WeightCounts& n
   return w;
 }
 
-int exit_code(const SafetySupervisor& s) {
+// The controller's initial weights: read from weights.initial or drawn; either way inside the
+// projection's ball (ConfigError otherwise).
+WeightSet initial_weights(const FwConfig& cfg) {
+  const WeightCounts counts = weight_counts(cfg);
+  const bool drawn = cfg.weights.initial.empty();
+  WeightSet w = drawn ? random_weights(cfg.weights.seed, cfg.weights.init_bound, counts,
+                                       cfg.runtime.controller.gravity_net)
+                      : read_weights(cfg.weights.initial, counts);
+  check_within_projection(w, cfg.runtime.controller,
+                          drawn ? "weights drawn U(-b, b) with weights.init_bound = b = " +
+                                      format_double(cfg.weights.init_bound) + ", seed " + std::to_string(cfg.weights.seed)
+                                : cfg.weights.initial);
+  return w;
+}
+
+int exit_code(const SafetySupervisor<kFwJoints>& s) {
   if (s.state() == SupervisorState::fault) return kExitFault;
   const StopReason r = s.reason();
   if (r == StopReason::signal || r == StopReason::shutdown) return kExitOk;
@@ -58,8 +74,16 @@ int run_fw(int argc, char** argv) {
   double duration = 0.0, rate = 0.0;
   bool no_rt = false, quiet = false;
   const CLI::Validator path = cli::path();
-  app.add_option("--config", config_file, "firmware TOML file (firmware/config/fw-*.toml); default: built-in defaults")
-      ->check(path);
+  std::string check_file;
+  auto* o_config =
+      app.add_option("--config", config_file, "firmware TOML file (firmware/config/fw-*.toml); default: built-in defaults")
+          ->check(path);
+  app.add_option("--check-config", check_file,
+                 "load and validate FILE as --config would (with the other flags), print the plan (joints, buses and "
+                 "their load, loop, controller) and exit 0, or exit 2 with the error a start would give; opens no "
+                 "device and writes nothing")
+      ->check(path)
+      ->excludes(o_config);
   auto* o_bus = app.add_option("--bus", bus, "sim | can:IFACE (e.g. can:vcan0, can:can0); overrides bus.interface");
   auto* o_duration = app.add_option("--duration", duration, "stop by itself after S seconds (loop.duration)")
                         ->check(cli::number_in(kLoopDurationRange));
@@ -82,10 +106,18 @@ int run_fw(int argc, char** argv) {
     return app.exit(e) == 0 ? kExitOk : kExitBadInput;
   }
 
+  const bool check_only = !check_file.empty();
+  if (check_only) config_file = check_file;
   FwConfig cfg;
   try {
-    if (!config_file.empty()) cfg = load_fw_config(config_file);
-    const std::string src = config_file.empty() ? "command line" : config_file + " with the command line";
+    // Read once, the flags applied, validated once: an error names the file alone unless a flag
+    // took part.
+    if (!config_file.empty()) cfg = read_fw_config_file(config_file);
+    const bool overridden = *o_bus || *o_duration || *o_rate || !csv.empty() || !weights_in.empty() ||
+                            !weights_out.empty();
+    const std::string src = config_file.empty() ? "command line"
+                            : overridden        ? config_file + " with the command line"
+                                                : config_file;
     if (*o_bus) {
       if (bus == "sim") {
         cfg.bus.interface = "sim";
@@ -103,6 +135,11 @@ int run_fw(int argc, char** argv) {
     if (!weights_out.empty()) cfg.weights.save = weights_out;
     if (quiet) cfg.telemetry.status = false;
     validate(cfg, src);
+    if (check_only) {
+      (void)initial_weights(cfg);
+      std::fputs(format_plan(cfg, src).c_str(), stdout);
+      return kExitOk;
+    }
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "sslbpinn-fw: %s\n", e.what());
     return kExitBadInput;
@@ -127,7 +164,7 @@ int run_fw(int argc, char** argv) {
       return kExitRuntime;
     }
     socket_bus.emplace(std::move(opened).value());
-    hal::Result<std::unique_ptr<CanBackend>> cb = CanBackend::create(*socket_bus, cfg, cfg.bus.interface);
+    hal::Result<std::unique_ptr<CanBackend>> cb = CanBackend::create(*socket_bus, cfg);
     if (!cb) {
       std::fprintf(stderr, "sslbpinn-fw: %s\n", cb.error().message.c_str());
       return kExitBadInput;
@@ -137,17 +174,7 @@ int run_fw(int argc, char** argv) {
 
   auto loop = std::make_unique<ControlLoop>(cfg, *backend, clock);
   try {
-    const WeightCounts counts = loop->weight_counts();
-    const bool drawn = cfg.weights.initial.empty();
-    const WeightSet initial = drawn ? random_weights(cfg.weights.seed, cfg.weights.init_bound, counts,
-                                                     cfg.runtime.controller.gravity_net)
-                                    : read_weights(cfg.weights.initial, counts);
-    check_within_projection(initial, cfg.runtime.controller,
-                            drawn ? "weights drawn U(-b, b) with weights.init_bound = b = " +
-                                        format_double(cfg.weights.init_bound) + ", seed " +
-                                        std::to_string(cfg.weights.seed)
-                                  : cfg.weights.initial);
-    loop->set_weights(initial);
+    loop->set_weights(initial_weights(cfg));
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "sslbpinn-fw: %s\n", e.what());
     return kExitBadInput;
@@ -165,6 +192,10 @@ int run_fw(int argc, char** argv) {
 
   std::fprintf(stderr, "sslbpinn-fw: bus %s, %.0f Hz, duration %s\n", cfg.bus.interface.c_str(), cfg.loop.rate,
                cfg.loop.duration > 0.0 ? (std::to_string(cfg.loop.duration) + " s").c_str() : "until SIGINT/SIGTERM");
+  if (!cfg.bus.is_sim())
+    for (const BusLoad& l : bus_loads(cfg))
+      std::fprintf(stderr, "sslbpinn-fw: bus %s load %.1f %% (limit %.0f %%): %s\n", l.interface.c_str(), l.load * 100.0,
+                   cfg.bus.max_load * 100.0, describe(l, cfg).c_str());
   RtSetup rt;
   if (!no_rt) std::fputs(format_steps(rt.apply(cfg.loop)).c_str(), stderr);
 
@@ -180,7 +211,7 @@ int run_fw(int argc, char** argv) {
   loop->finish_safe_stop();
   writer->stop();
 
-  const SafetySupervisor& sup = loop->supervisor();
+  const SafetySupervisor<kFwJoints>& sup = loop->supervisor();
   std::fputs(loop->stop_log().c_str(), stderr);
   std::fputs(stats_text(loop->stats()).c_str(), stderr);
   std::fprintf(stderr, "supervisor: %s (%s)  rms |e| %.5f rad  telemetry dropped %llu\n%s",

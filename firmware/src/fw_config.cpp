@@ -2,10 +2,12 @@
 #include "sslbpinn/firmware/fw_config.hpp"
 
 #include <cmath>
+#include <cstdio>
 
 #include <toml++/toml.h>
 
 #include "sslbpinn/firmware/joint_limits.hpp"
+#include "sslbpinn/hal/bus_load.hpp"
 #include "sslbpinn/firmware/safety_supervisor.hpp"
 #include "toml_reader.hpp"
 
@@ -83,7 +85,7 @@ FwConfig::FwConfig() {
 std::string_view to_string(hal::MotorProtocol p) noexcept { return p == hal::MotorProtocol::mit ? "mit" : "odrive"; }
 std::string_view to_string(OnSafeStop s) noexcept { return s == OnSafeStop::exit ? "exit" : "hold"; }
 
-FwConfig parse_fw_config(std::string_view text, const std::string& source) {
+FwConfig read_fw_config(std::string_view text, const std::string& source) {
   const toml::table root = detail::parse_document(text, source);
 
   // The controller tables go through the parser sslbpinn-sim uses, so both read them alike.
@@ -109,7 +111,7 @@ FwConfig parse_fw_config(std::string_view text, const std::string& source) {
   FwConfig c;
   // The tables themselves, not their text: printing them back through toml++ 3.3's formatter
   // casts log10 of a float below 0.1 in an array (qd0 = [0.0, 0.05]) to size_t, which is undefined.
-  c.runtime = detail::parse_config_tables(controller, source, c.runtime);
+  c.runtime = detail::read_config_tables(controller, source, c.runtime);
 
   {
     LoopConfig& l = c.loop;
@@ -132,6 +134,8 @@ FwConfig parse_fw_config(std::string_view text, const std::string& source) {
     r.integer64("max_consecutive_tx_drops", drops, 1, 1000);
     b.host_id = static_cast<std::uint32_t>(host);
     b.max_consecutive_tx_drops = static_cast<std::uint32_t>(drops);
+    r.number("bitrate", b.bitrate);
+    r.number("max_load", b.max_load);
     r.reject_unknown();
   }
   if (const toml::array* joints = root["joints"].as_array()) {
@@ -176,8 +180,17 @@ FwConfig parse_fw_config(std::string_view text, const std::string& source) {
     w.seed = static_cast<std::uint64_t>(seed);
     r.reject_unknown();
   }
+  return c;
+}
+
+FwConfig parse_fw_config(std::string_view text, const std::string& source) {
+  FwConfig c = read_fw_config(text, source);
   validate(c, source);
   return c;
+}
+
+FwConfig read_fw_config_file(const std::filesystem::path& file) {
+  return read_fw_config(read_text_file(file), file.string());
 }
 
 FwConfig load_fw_config(const std::filesystem::path& file) {
@@ -198,11 +211,19 @@ void validate(const FwConfig& c, const std::string& source) {
   if (b.interface.empty() || b.interface.size() > 15)
     throw ConfigError(source, "bus.interface", '"' + b.interface + '"',
                       "\"sim\" or a SocketCAN interface name of 1 to 15 characters");
+  check_range(kBusBitrateRange, b.bitrate, source, "bus.bitrate");
+  check_range(kBusMaxLoadRange, b.max_load, source, "bus.max_load");
 
   for (std::size_t j = 0; j < kFwJoints; ++j) {
     const JointConfig& jc = c.joints[j];
     const std::string k = "joints[" + std::to_string(j) + "].";
-    if (jc.name.empty()) throw ConfigError(source, k + "name", "\"\"", "a non-empty name");
+    const bool name_ok = !jc.name.empty() && jc.name.size() <= kMaxJointNameLength &&
+                         jc.name.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-.") ==
+                             std::string::npos;
+    if (!name_ok)
+      throw ConfigError(source, k + "name", '"' + jc.name + '"',
+                        "1 to " + std::to_string(kMaxJointNameLength) +
+                            " letters, digits, '_', '-' or '.' (it names the joint in logs and CSV columns)");
     if (j > 0 && jc.name == c.joints[0].name)
       throw ConfigError(source, k + "name", '"' + jc.name + '"', "a name no other joint has");
     require(jc.sign == 1.0 || jc.sign == -1.0, source, k + "sign", jc.sign, "1 or -1");
@@ -226,6 +247,13 @@ void validate(const FwConfig& c, const std::string& source) {
     const std::string e = hal::MotorDriver::validate(motor_driver_config(c));
     if (!e.empty()) throw ConfigError(source, "joints", "motor ids and mapping", e);
     check_joint_limits_against_drive(c, source);
+    // Before anything moves: a bus that cannot carry a tick's frames in a period delays every reply.
+    for (const BusLoad& load : bus_loads(c))
+      if (load.load > b.max_load)
+        throw ConfigError(source, "load of bus " + load.interface,
+                          format_double(std::round(load.load * 1000.0) / 10.0) + " % (" + describe(load, c) + ")",
+                          "at most bus.max_load = " + format_double(std::round(b.max_load * 1000.0) / 10.0) +
+                              " %: lower loop.rate, raise bus.bitrate or spread the joints over more buses");
   }
 
   const SafetyConfig& s = c.safety;
@@ -265,6 +293,28 @@ std::int64_t feedback_max_age_ns(const FwConfig& c) noexcept {
   return std::llround(age * 1e9);
 }
 
+std::vector<BusLoad> bus_loads(const FwConfig& c) {
+  BusLoad l;
+  l.interface = c.bus.interface;
+  for (const JointConfig& j : c.joints) {
+    const hal::DriveTraffic t = hal::drive_traffic(j.protocol, c.loop.rate);
+    ++l.drives;
+    l.frames_per_tick += t.frames_per_tick;
+    l.bits_per_tick += t.bits_per_tick;
+  }
+  l.load = hal::bus_load(l.bits_per_tick, c.loop.rate, c.bus.bitrate);
+  return {l};
+}
+
+std::string describe(const BusLoad& l, const FwConfig& c) {
+  char text[256];
+  std::snprintf(text, sizeof text,
+                "%zu drive%s, %.3g frames (%.0f bits) per tick at %.6g Hz on %.6g kbit/s, worst case",
+                l.drives, l.drives == 1 ? "" : "s", l.frames_per_tick, l.bits_per_tick, c.loop.rate,
+                c.bus.bitrate / 1e3);
+  return text;
+}
+
 hal::MotorDriverConfig motor_driver_config(const FwConfig& c) {
   hal::MotorDriverConfig m;
   m.protocol = c.joints[0].protocol;
@@ -275,10 +325,10 @@ hal::MotorDriverConfig motor_driver_config(const FwConfig& c) {
     const JointConfig& jc = c.joints[j];
     hal::JointMapping& jm = m.joints[j];
     jm.motor_id = jc.motor_id;
-    jm.direction = jc.sign;
+    jm.sign = jc.sign;
     jm.gear_ratio = jc.gear_ratio;
     jm.zero_offset = jc.zero_offset;
-    jm.torque_limit = jc.torque_max / jc.gear_ratio;
+    jm.torque_max = jc.torque_max / jc.gear_ratio;
     jm.mit_limits = jc.limits;
   }
   return m;

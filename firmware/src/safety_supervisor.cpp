@@ -50,7 +50,18 @@ std::string_view to_string(StopReason r) noexcept {
 
 std::string_view Transition::text() const noexcept { return {detail.data(), std::strlen(detail.data())}; }
 
-bool SafetySupervisor::go(SupervisorState to, StopReason why, int joint, std::int64_t tick, const char* fmt,
+template <std::size_t N>
+SafetySupervisor<N>::SafetySupervisor(const Limits& limits) noexcept : limits_(limits) {
+  if (limits_.overrun_budget > kMaxOverrunBudget) limits_.overrun_budget = kMaxOverrunBudget;
+  for (std::size_t j = 0; j < N; ++j) {
+    JointLabel& l = limits_.names[j];
+    l.back() = '\0';
+    if (l[0] == '\0') std::snprintf(l.data(), l.size(), "joint %zu", j);
+  }
+}
+
+template <std::size_t N>
+bool SafetySupervisor<N>::go(SupervisorState to, StopReason why, int joint, std::int64_t tick, const char* fmt,
                           ...) noexcept {
   last_ = Transition{};
   last_.tick = tick;
@@ -69,12 +80,14 @@ bool SafetySupervisor::go(SupervisorState to, StopReason why, int joint, std::in
   return true;
 }
 
-bool SafetySupervisor::begin_enable(std::int64_t tick) noexcept {
+template <std::size_t N>
+bool SafetySupervisor<N>::begin_enable(std::int64_t tick) noexcept {
   if (state_ != SupervisorState::init) return false;
   return go(SupervisorState::enabling, StopReason::none, -1, tick, "enabling the drives");
 }
 
-bool SafetySupervisor::enable_result(bool ok, std::int64_t tick, const char* detail) noexcept {
+template <std::size_t N>
+bool SafetySupervisor<N>::enable_result(bool ok, std::int64_t tick, const char* detail) noexcept {
   if (state_ != SupervisorState::enabling) return false;
   stale_run_ = {};
   late_head_ = late_count_ = 0;
@@ -86,13 +99,15 @@ bool SafetySupervisor::enable_result(bool ok, std::int64_t tick, const char* det
   return go(SupervisorState::safe_stop, StopReason::enable_failed, -1, tick, "%s", detail);
 }
 
-bool SafetySupervisor::stop(StopReason why, std::int64_t tick, const char* detail) noexcept {
+template <std::size_t N>
+bool SafetySupervisor<N>::stop(StopReason why, std::int64_t tick, const char* detail) noexcept {
   if (state_ != SupervisorState::running && state_ != SupervisorState::enabling && state_ != SupervisorState::init)
     return false;
   return go(SupervisorState::safe_stop, why, -1, tick, "%s", detail);
 }
 
-void SafetySupervisor::disable_result(bool ok, std::int64_t tick, const char* detail) noexcept {
+template <std::size_t N>
+void SafetySupervisor<N>::disable_result(bool ok, std::int64_t tick, const char* detail) noexcept {
   if (state_ != SupervisorState::safe_stop || ok) return;
   // Drives that stopped answering cannot confirm the disable: that is the stop's premise, not a
   // second failure. The zero-torque command and the disable went out; the state stays safe-stop,
@@ -106,14 +121,16 @@ void SafetySupervisor::disable_result(bool ok, std::int64_t tick, const char* de
      to_string(reason_).data(), detail);
 }
 
-bool SafetySupervisor::request_reenable(std::int64_t tick) noexcept {
+template <std::size_t N>
+bool SafetySupervisor<N>::request_reenable(std::int64_t tick) noexcept {
   if (state_ != SupervisorState::safe_stop) return false;
   if (reason_ == StopReason::signal || reason_ == StopReason::shutdown) return false;
   return go(SupervisorState::enabling, StopReason::none, -1, tick, "re-enable requested after %s",
             to_string(reason_).data());
 }
 
-void SafetySupervisor::notice(std::int64_t tick, const char* text) noexcept {
+template <std::size_t N>
+void SafetySupervisor<N>::notice(std::int64_t tick, const char* text) noexcept {
   go(state_, StopReason::none, -1, tick, "%s", text);
 }
 
@@ -134,7 +151,8 @@ SignalName signal_name(int sig) noexcept {
 }
 }  // namespace
 
-bool SafetySupervisor::check(const Input& in, std::int64_t tick) noexcept {
+template <std::size_t N>
+bool SafetySupervisor<N>::check(const Input& in, std::int64_t tick) noexcept {
   if (state_ != SupervisorState::running) {
     if (in.stop_signal && (state_ == SupervisorState::enabling || state_ == SupervisorState::init))
       return go(SupervisorState::safe_stop, StopReason::signal, -1, tick, "SIG%s (%d) while %s",
@@ -152,7 +170,7 @@ bool SafetySupervisor::check(const Input& in, std::int64_t tick) noexcept {
     stale_run_[j] = (in.stale_mask >> j & 1u) ? stale_run_[j] + 1 : 0;
     if (stale_run_[j] > L.stale_ticks)
       return go(SupervisorState::safe_stop, StopReason::stale_feedback, static_cast<int>(j), tick,
-                "joint %zu: no fresh feedback for %d ticks (limit %d)", j, stale_run_[j], L.stale_ticks);
+                "%s: no fresh feedback for %d ticks (limit %d)", L.names[j].data(), stale_run_[j], L.stale_ticks);
   }
   for (std::size_t j = 0; j < N; ++j) {
     const double v[3] = {in.q[j], in.qd[j], in.tau[j]};
@@ -160,7 +178,7 @@ bool SafetySupervisor::check(const Input& in, std::int64_t tick) noexcept {
     for (int i = 0; i < 3; ++i)
       if (!std::isfinite(v[i]))
         return go(SupervisorState::safe_stop, StopReason::not_finite, static_cast<int>(j), tick,
-                  "joint %zu: %s = %g", j, names[i], v[i]);
+                  "%s: %s = %g", L.names[j].data(), names[i], v[i]);
   }
   if (in.bus == hal::BusState::bus_off)
     return go(SupervisorState::safe_stop, StopReason::bus_off, -1, tick, "the CAN controller is bus-off");
@@ -175,19 +193,19 @@ bool SafetySupervisor::check(const Input& in, std::int64_t tick) noexcept {
   for (std::size_t j = 0; j < N; ++j)
     if ((in.saturated_mask >> j & 1u) != 0)
       return go(SupervisorState::safe_stop, StopReason::feedback_saturated, static_cast<int>(j), tick,
-                "joint %zu: q = %.4g rad, qd = %.4g rad/s: a reading at the end of the drive's range is a bound, "
+                "%s: q = %.4g rad, qd = %.4g rad/s: a reading at the end of the drive's range is a bound, "
                 "not a value",
-                j, in.q[j], in.qd[j]);
+                L.names[j].data(), in.q[j], in.qd[j]);
   for (std::size_t j = 0; j < N; ++j) {
     if (std::abs(in.tau[j]) > L.torque_max[j])
       return go(SupervisorState::safe_stop, StopReason::torque_limit, static_cast<int>(j), tick,
-                "joint %zu: |tau| = %.4g N m > torque_max %.4g N m", j, std::abs(in.tau[j]), L.torque_max[j]);
+                "%s: |tau| = %.4g N m > torque_max %.4g N m", L.names[j].data(), std::abs(in.tau[j]), L.torque_max[j]);
     if (std::abs(in.qd[j]) > L.velocity_max[j])
       return go(SupervisorState::safe_stop, StopReason::velocity_limit, static_cast<int>(j), tick,
-                "joint %zu: |qd| = %.4g rad/s > velocity_max %.4g rad/s", j, std::abs(in.qd[j]), L.velocity_max[j]);
+                "%s: |qd| = %.4g rad/s > velocity_max %.4g rad/s", L.names[j].data(), std::abs(in.qd[j]), L.velocity_max[j]);
     if (in.q[j] < L.position_min[j] || in.q[j] > L.position_max[j])
       return go(SupervisorState::safe_stop, StopReason::position_limit, static_cast<int>(j), tick,
-                "joint %zu: q = %.4g rad outside [%.4g, %.4g] rad", j, in.q[j], L.position_min[j], L.position_max[j]);
+                "%s: q = %.4g rad outside [%.4g, %.4g] rad", L.names[j].data(), in.q[j], L.position_min[j], L.position_max[j]);
   }
   if (check_plausible(in, tick)) return true;
   // Sliding window: the late ticks among the last overrun_window_ticks ticks.
@@ -211,7 +229,8 @@ bool SafetySupervisor::check(const Input& in, std::int64_t tick) noexcept {
   return false;
 }
 
-bool SafetySupervisor::check_plausible(const Input& in, std::int64_t tick) noexcept {
+template <std::size_t N>
+bool SafetySupervisor<N>::check_plausible(const Input& in, std::int64_t tick) noexcept {
   const Limits& L = limits_;
   for (std::size_t j = 0; j < N; ++j) {
     const auto jj = static_cast<int>(j);
@@ -225,17 +244,17 @@ bool SafetySupervisor::check_plausible(const Input& in, std::int64_t tick) noexc
       const double allowed = L.velocity_max[j] * since + L.jump_margin;
       if (moved > allowed)
         return go(SupervisorState::safe_stop, StopReason::position_jump, jj, tick,
-                  "joint %zu: q moved %.4g rad in %.4g s (velocity_max %.4g rad/s and jump_margin %.4g rad allow "
+                  "%s: q moved %.4g rad in %.4g s (velocity_max %.4g rad/s and jump_margin %.4g rad allow "
                   "%.4g rad)",
-                  j, moved, since, L.velocity_max[j], L.jump_margin, allowed);
+                  L.names[j].data(), moved, since, L.velocity_max[j], L.jump_margin, allowed);
       const bool same = in.q[j] == prev_q_[j] && in.qd[j] == prev_qd_[j];
       const bool loaded = std::abs(prev_tau_[j]) >= L.frozen_torque * L.torque_max[j] && prev_tau_[j] != 0.0;
       frozen_run_[j] = same && loaded ? frozen_run_[j] + 1 : 0;
       if (L.frozen_ticks > 0 && frozen_run_[j] > L.frozen_ticks)
         return go(SupervisorState::safe_stop, StopReason::frozen_feedback, jj, tick,
-                  "joint %zu: q = %.6g rad, qd = %.6g rad/s unchanged for %d readings under |tau| >= %.4g N m "
+                  "%s: q = %.6g rad, qd = %.6g rad/s unchanged for %d readings under |tau| >= %.4g N m "
                   "(limit %d)",
-                  j, in.q[j], in.qd[j], frozen_run_[j], L.frozen_torque * L.torque_max[j], L.frozen_ticks);
+                  L.names[j].data(), in.q[j], in.qd[j], frozen_run_[j], L.frozen_torque * L.torque_max[j], L.frozen_ticks);
     }
     prev_q_[j] = in.q[j];
     prev_qd_[j] = in.qd[j];
@@ -244,11 +263,21 @@ bool SafetySupervisor::check_plausible(const Input& in, std::int64_t tick) noexc
     const double err = std::abs(in.q[j] - in.q_d[j]);
     if (L.tracking_error_max[j] > 0.0 && err > L.tracking_error_max[j])
       return go(SupervisorState::safe_stop, StopReason::tracking_error, jj, tick,
-                "joint %zu: |q - q_d| = %.4g rad > tracking_error_max %.4g rad (q = %.4g, q_d = %.4g)", j, err,
+                "%s: |q - q_d| = %.4g rad > tracking_error_max %.4g rad (q = %.4g, q_d = %.4g)",
+                L.names[j].data(), err,
                 L.tracking_error_max[j], in.q[j], in.q_d[j]);
   }
   prev_tau_ = in.tau;
   return false;
 }
+
+template class SafetySupervisor<1>;
+template class SafetySupervisor<2>;
+template class SafetySupervisor<3>;
+template class SafetySupervisor<4>;
+template class SafetySupervisor<5>;
+template class SafetySupervisor<6>;
+template class SafetySupervisor<7>;
+template class SafetySupervisor<8>;
 
 }  // namespace sslbpinn::firmware

@@ -83,7 +83,6 @@ void SimBackend::write(const std::array<double, 2>& tau, double) noexcept {
   impl_->tau = core::Vec<2>(tau[0], tau[1]);
 }
 
-std::array<double, 2> SimBackend::true_q() const noexcept { return {impl_->plant.q()(0), impl_->plant.q()(1)}; }
 
 std::vector<std::pair<std::string, std::uint64_t>> SimBackend::counters() const {
   return {{"plant_steps", impl_->steps}};

@@ -48,9 +48,10 @@ inline toml::table parse_document(std::string_view text, const std::string& sour
   }
 }
 
-// parse_config on a parsed document: sslbpinn-fw hands over its controller tables this way.
-[[nodiscard]] RuntimeConfig parse_config_tables(const toml::table& root, const std::string& source,
-                                                const RuntimeConfig& base);
+// read_config on a parsed document (no validation): sslbpinn-fw hands over its controller tables
+// this way and validates the whole configuration once.
+[[nodiscard]] RuntimeConfig read_config_tables(const toml::table& root, const std::string& source,
+                                               const RuntimeConfig& base);
 
 inline std::string join(const std::vector<std::string>& names) {
   std::string out;

@@ -33,12 +33,12 @@ std::string MotorDriver::validate(const MotorDriverConfig& c) {
   }
   for (std::size_t j = 0; j < c.joint_count; ++j) {
     const JointMapping& m = c.joints[j];
-    if (m.direction != 1.0 && m.direction != -1.0) return field_error(j, "direction", m.direction, "must be +1 or -1");
+    if (m.sign != 1.0 && m.sign != -1.0) return field_error(j, "sign", m.sign, "must be +1 or -1");
     if (!std::isfinite(m.gear_ratio) || !(m.gear_ratio > 0.0)) {
       return field_error(j, "gear_ratio", m.gear_ratio, "must be finite and > 0");
     }
     if (!std::isfinite(m.zero_offset)) return field_error(j, "zero_offset", m.zero_offset, "must be finite");
-    if (!(m.torque_limit > 0.0)) return field_error(j, "torque_limit", m.torque_limit, "must be > 0 (inf = none)");
+    if (!(m.torque_max > 0.0)) return field_error(j, "torque_max", m.torque_max, "must be > 0 (inf = none)");
     if (c.protocol == MotorProtocol::mit) {
       if (m.motor_id < 1 || m.motor_id > 255 || m.motor_id == c.mit_host_id) {
         return field_error(j, "motor_id", m.motor_id,
@@ -125,13 +125,13 @@ ActuatorStatus MotorDriver::command_torque(std::span<const double> tau) noexcept
       }
       continue;
     }
-    double lo = -m.torque_limit;
-    double hi = m.torque_limit;
+    double lo = -m.torque_max;
+    double hi = m.torque_max;
     if (config_.protocol == MotorProtocol::mit) {
       lo = std::max(lo, m.mit_limits.t_min);
       hi = std::min(hi, m.mit_limits.t_max);
     }
-    const double motor = m.direction * tau[j] / m.gear_ratio;
+    const double motor = m.sign * tau[j] / m.gear_ratio;
     const double limited = std::clamp(motor, lo, hi);
     if (limited != motor) ++counters_.command_clamped;
     tau_motor_[j] = limited;
@@ -203,9 +203,9 @@ void MotorDriver::store_feedback(std::size_t j, double motor_p, double motor_v, 
                                  std::int64_t rx_time_ns, bool saturated) noexcept {
   const JointMapping& m = config_.joints[j];
   JointFeedback& fb = feedback_[j];
-  fb.position = m.direction * (motor_p - m.zero_offset) / m.gear_ratio;
-  fb.velocity = m.direction * motor_v / m.gear_ratio;
-  fb.torque = m.direction * motor_t * m.gear_ratio;
+  fb.position = m.sign * (motor_p - m.zero_offset) / m.gear_ratio;
+  fb.velocity = m.sign * motor_v / m.gear_ratio;
+  fb.torque = m.sign * motor_t * m.gear_ratio;
   fb.rx_time_ns = rx_time_ns;
   fb.saturated = saturated;
 }

@@ -12,11 +12,13 @@
 #include <sys/time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <utility>
 #include <vector>
 
+#include "sslbpinn/hal/can_link.hpp"
 #include "sslbpinn/hal/clock.hpp"
 
 namespace sslbpinn::hal {
@@ -98,12 +100,12 @@ Result<SocketCanBus> SocketCanBus::open(std::string_view ifname, std::span<const
   const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
   if (fd < 0) return fail(SocketCanStep::socket, ifname, errno);
   // From here the bus owns fd, so every early return closes it.
-  SocketCanBus bus(fd, 0, false);
+  SocketCanBus bus(fd, ifname, false);
 
   ifreq ifr{};
   std::memcpy(ifr.ifr_name, ifname.data(), ifname.size());
   if (::ioctl(fd, SIOCGIFINDEX, &ifr) < 0) return fail(SocketCanStep::find_interface, ifname, errno);
-  bus.ifindex_ = ifr.ifr_ifindex;
+  const int ifindex = ifr.ifr_ifindex;
 
   if (::ioctl(fd, SIOCGIFHWADDR, &ifr) == 0 && ifr.ifr_hwaddr.sa_family != ARPHRD_CAN) {
     return fail(SocketCanStep::interface_flags, ifname, ENODEV);
@@ -151,34 +153,44 @@ Result<SocketCanBus> SocketCanBus::open(std::string_view ifname, std::span<const
 
   sockaddr_can addr{};
   addr.can_family = AF_CAN;
-  addr.can_ifindex = bus.ifindex_;
+  addr.can_ifindex = ifindex;
   if (::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) < 0) {
     return fail(SocketCanStep::bind, ifname, errno);
   }
   return bus;
 }
 
-SocketCanBus::SocketCanBus(int fd, int ifindex, bool fd_enabled) noexcept
-    : fd_(fd), ifindex_(ifindex), fd_enabled_(fd_enabled) {}
+SocketCanBus::SocketCanBus(int fd, std::string_view ifname, bool fd_enabled) noexcept
+    : fd_(fd), fd_enabled_(fd_enabled) {
+  // open() checked the length against IFNAMSIZ - 1, so the name and its terminator fit.
+  std::memcpy(ifname_.data(), ifname.data(), std::min(ifname.size(), ifname_.size() - 1));
+}
+
+std::string SocketCanBus::flush_tx_queue() {
+  const std::string name(ifname_.data());
+  // Over rtnetlink: the service unit's RestrictAddressFamilies has no AF_INET for SIOCSIFFLAGS.
+  const Error e = flush_link_queue(name);
+  if (e.message.empty()) return "flushed the TX queue of " + name + " (link down/up)";
+  return "warning: could not flush the TX queue of " + name + " (" + e.message + "); before re-enabling run: ip link set " +
+         name + " down && ip link set " + name + " up";
+}
 
 SocketCanBus::SocketCanBus(SocketCanBus&& o) noexcept
     : CanBus(std::move(o)),
       fd_(std::exchange(o.fd_, -1)),
-      ifindex_(o.ifindex_),
+      ifname_(o.ifname_),
       fd_enabled_(o.fd_enabled_),
       state_(o.state_),
-      counters_(o.counters_),
-      last_errno_(o.last_errno_) {}
+      counters_(o.counters_) {}
 
 SocketCanBus& SocketCanBus::operator=(SocketCanBus&& o) noexcept {
   if (this != &o) {
     if (fd_ >= 0) ::close(fd_);
     fd_ = std::exchange(o.fd_, -1);
-    ifindex_ = o.ifindex_;
+    ifname_ = o.ifname_;
     fd_enabled_ = o.fd_enabled_;
     state_ = o.state_;
     counters_ = o.counters_;
-    last_errno_ = o.last_errno_;
   }
   return *this;
 }
@@ -190,7 +202,6 @@ SocketCanBus::~SocketCanBus() {
 SendStatus SocketCanBus::send(const CanFrame& frame) noexcept {
   if (frame.fd && !fd_enabled_) {
     ++counters_.tx_errors;
-    last_errno_ = EINVAL;
     return SendStatus::error;
   }
   const std::size_t mtu = frame.fd ? CANFD_MTU : CAN_MTU;
@@ -199,7 +210,6 @@ SendStatus SocketCanBus::send(const CanFrame& frame) noexcept {
     ++counters_.sent;
     return SendStatus::ok;
   }
-  last_errno_ = n < 0 ? errno : EIO;
   if (n < 0 && (errno == ENOBUFS || errno == EAGAIN)) {
     ++counters_.tx_dropped;
     return SendStatus::queue_full;
@@ -224,10 +234,8 @@ std::size_t SocketCanBus::receive(std::span<ReceivedFrame> out) noexcept {
     msg.msg_control = control;
     msg.msg_controllen = sizeof control;
     const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
-    if (n < 0) {
-      if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) last_errno_ = errno;
-      break;
-    }
+    // EAGAIN ends the drain; any other error does too, and the next tick tries again.
+    if (n < 0) break;
     const std::int64_t mono_now = monotonic_now_ns();
     for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
       if (c->cmsg_level != SOL_SOCKET) continue;
@@ -276,15 +284,10 @@ WaitStatus SocketCanBus::wait_readable_until(std::int64_t deadline_ns) noexcept 
     pollfd p{fd_, POLLIN, 0};
     const int r = ::ppoll(&p, 1, &ts, nullptr);
     if (r > 0) {
-      if ((p.revents & POLLIN) != 0) return WaitStatus::readable;
-      last_errno_ = EIO;
-      return WaitStatus::error;
+      return (p.revents & POLLIN) != 0 ? WaitStatus::readable : WaitStatus::error;
     }
     if (r == 0) return WaitStatus::timeout;
-    if (errno != EINTR) {
-      last_errno_ = errno;
-      return WaitStatus::error;
-    }
+    if (errno != EINTR) return WaitStatus::error;
   }
 }
 

@@ -110,7 +110,7 @@ std::size_t OdriveAxisEmulator::poll(std::int64_t now_ns, const MotorState& stat
 
 double OdriveAxisEmulator::torque() const noexcept {
   if (axis_state_ != od::kAxisStateClosedLoop || control_mode_ != od::kControlModeTorque) return 0.0;
-  return std::clamp(static_cast<double>(input_torque_), -config_.torque_limit, config_.torque_limit);
+  return std::clamp(static_cast<double>(input_torque_), -config_.torque_max, config_.torque_max);
 }
 
 }  // namespace sslbpinn::sim

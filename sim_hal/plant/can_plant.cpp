@@ -32,7 +32,7 @@ OdriveEmulatorConfig odrive_config(const CanPlantConfig& c, std::size_t j) noexc
   o.node_id = c.motor_ids[j];
   o.encoder_period_ns = static_cast<std::int64_t>(std::llround(1e9 / c.rate_hz));
   o.watchdog_timeout_ns = static_cast<std::int64_t>(c.watchdog_ms) * 1'000'000;
-  o.torque_limit = c.limits.t_max;
+  o.torque_max = c.limits.t_max;
   return o;
 }
 

@@ -17,7 +17,8 @@ if(NOT CMAKE_CROSSCOMPILING)
   sslbpinn_add_test(program_usage_test SOURCES program_usage_test.cpp LIBS sslbpinn_config)
   add_dependencies(program_usage_test sslbpinn-fw sslbpinn-plant)
   target_compile_definitions(program_usage_test PRIVATE SSLBPINN_FW_BIN="$<TARGET_FILE:sslbpinn-fw>"
-    SSLBPINN_PLANT_BIN="$<TARGET_FILE:sslbpinn-plant>" SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
+    SSLBPINN_PLANT_BIN="$<TARGET_FILE:sslbpinn-plant>" SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config"
+    SSLBPINN_HIL_CONFIG_DIR="${PROJECT_SOURCE_DIR}/tests/hil/config" SSLBPINN_FW_BENCH_DIR="${PROJECT_SOURCE_DIR}/firmware/bench")
 endif()
 sslbpinn_add_test(safety_supervisor_test SOURCES safety_supervisor_test.cpp LIBS sslbpinn_fw)
 sslbpinn_add_test(telemetry_ring_test SOURCES telemetry_ring_test.cpp LIBS sslbpinn_fw Threads::Threads

@@ -52,7 +52,7 @@ TEST(CanBackend, PlantGoesSilentSafeStopWithinFiveTicks) {
     }
   });
 
-  hal::Result<std::unique_ptr<fw::CanBackend>> backend = fw::CanBackend::create(link.host(), cfg, "");
+  hal::Result<std::unique_ptr<fw::CanBackend>> backend = fw::CanBackend::create(link.host(), cfg);
   ASSERT_TRUE(backend.ok()) << backend.error().message;
   hal::MonotonicClock clock;
   auto loop = std::make_unique<fw::ControlLoop>(cfg, *backend.value(), clock);
@@ -68,7 +68,7 @@ TEST(CanBackend, PlantGoesSilentSafeStopWithinFiveTicks) {
   quit = true;
   plant_thread.join();
 
-  const fw::SafetySupervisor& s = loop->supervisor();
+  const fw::SafetySupervisor<2>& s = loop->supervisor();
   // Silent drives cannot confirm the disable either: that is the stop's premise, so the state
   // stays safe-stop and the unconfirmed disable is logged.
   EXPECT_EQ(s.state(), fw::SupervisorState::safe_stop);
@@ -252,7 +252,7 @@ struct LockstepRig {
       : cfg(config), plant(tap, plant_config) {
     EXPECT_EQ(sim::validate(plant_config), "");
     bus.attach(plant);
-    hal::Result<std::unique_ptr<fw::CanBackend>> b = fw::CanBackend::create(bus, cfg, "");
+    hal::Result<std::unique_ptr<fw::CanBackend>> b = fw::CanBackend::create(bus, cfg);
     EXPECT_TRUE(b.ok()) << b.error().message;
     backend = std::move(b).value();
     loop = std::make_unique<fw::ControlLoop>(cfg, *backend, clock);
@@ -328,7 +328,7 @@ TEST(CanBackendLockstep, MitDriveFaultStopsNamingJointMotorAndCodeThenZeroTorque
   LockstepRig rig(lockstep_config(hal::MotorProtocol::mit, 1.0), pc);
   rig.run();
 
-  const fw::SafetySupervisor& s = rig.loop->supervisor();
+  const fw::SafetySupervisor<2>& s = rig.loop->supervisor();
   EXPECT_EQ(s.state(), fw::SupervisorState::safe_stop);  // the drives confirmed the exit
   EXPECT_EQ(fw::to_string(s.reason()), "drive fault");
   const fw::Transition* stop = rig.stop();
@@ -362,7 +362,7 @@ TEST(CanBackendLockstep, OdriveAxisErrorStopsNamingJointNodeErrorAndStateThenZer
   LockstepRig rig(lockstep_config(hal::MotorProtocol::odrive, 1.0), pc);
   rig.run();
 
-  const fw::SafetySupervisor& s = rig.loop->supervisor();
+  const fw::SafetySupervisor<2>& s = rig.loop->supervisor();
   EXPECT_EQ(s.state(), fw::SupervisorState::safe_stop);
   EXPECT_EQ(fw::to_string(s.reason()), "drive fault");
   const fw::Transition* stop = rig.stop();
@@ -402,7 +402,7 @@ TEST(CanBackendLockstep, SaturatedMitPositionStopsAsFeedbackSaturated) {
   EXPECT_EQ(stop->tick, 150);
   EXPECT_EQ(stop->joint, 0);
   // Saturation comes before the position limit (3.2 rad) the same reading also breaks.
-  EXPECT_EQ(stop->text().rfind("joint 0: q = 12.5 rad, qd = ", 0), 0U) << stop->text();
+  EXPECT_EQ(stop->text().rfind("shoulder: q = 12.5 rad, qd = ", 0), 0U) << stop->text();
   EXPECT_EQ(rig.loop->tick_count(), 151);
   expect_zero_torque_then_disable(rig.bus.sent, mit_zero_torque(1), mit_zero_torque(2),
                                   hal::mit::make_special(1, hal::mit::Special::exit_motor_mode),
@@ -424,7 +424,7 @@ TEST(CanBackendLockstep, MitDriveOneTickBehindIsStaleEveryTickAndStops) {
   // the fourth is more than stale_ticks = 3.
   EXPECT_EQ(stop->tick, 103);
   EXPECT_EQ(stop->joint, 1);
-  EXPECT_EQ(stop->text(), "joint 1: no fresh feedback for 4 ticks (limit 3)");
+  EXPECT_EQ(stop->text(), "elbow: no fresh feedback for 4 ticks (limit 3)");
   for (const fw::TickRecord& r : rig.records) {
     if (r.tick >= 100 && r.tick <= 103) {
       EXPECT_EQ(r.stale_mask, 0b10U) << r.tick;
@@ -474,7 +474,7 @@ TEST(CanBackendLockstep, ReenableAfterABusOffThatRecoveredRunsOnOnlyOnceTheBusIs
   ASSERT_EQ(rig.transitions.size(), 9U) << ::testing::PrintToString(seen);
   // A transition after a tick carries the next tick's number. The stale stop at 203 latched the
   // bus-off of its zero-torque write; the drives could not confirm the disable.
-  EXPECT_EQ(seen[2], "203 running->safe-stop stale feedback: joint 0: no fresh feedback for 4 ticks (limit 3)");
+  EXPECT_EQ(seen[2], "203 running->safe-stop stale feedback: shoulder: no fresh feedback for 4 ticks (limit 3)");
   EXPECT_EQ(seen[3],
             "204 safe-stop->safe-stop stale feedback: disable not confirmed (joint 0 (id 1): the bus refused frame "
             "0x001): the drives are unreachable");
@@ -500,7 +500,7 @@ TEST(CanBackendLockstep, ReenableAfterABusOffThatRecoveredRunsOnOnlyOnceTheBusIs
 TEST(CanBackend, EveryErrorFrameClassReachesTheBackendCounters) {
   sim::VirtualCanLink link;
   fw::FwConfig cfg = lockstep_config(hal::MotorProtocol::mit, 1.0);
-  hal::Result<std::unique_ptr<fw::CanBackend>> b = fw::CanBackend::create(link.host(), cfg, "");
+  hal::Result<std::unique_ptr<fw::CanBackend>> b = fw::CanBackend::create(link.host(), cfg);
   ASSERT_TRUE(b.ok()) << b.error().message;
   const std::uint8_t stuff[CAN_ERR_DLC] = {0, 0, CAN_ERR_PROT_STUFF, CAN_ERR_PROT_LOC_DATA};
   const std::uint8_t trx[CAN_ERR_DLC] = {0, 0, 0, 0, CAN_ERR_TRX_CANH_NO_WIRE};

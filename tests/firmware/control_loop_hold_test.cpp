@@ -107,7 +107,7 @@ TEST(ControlLoopHold, StaleStopHoldsWithoutTorqueUntilTheReenableThenRunsToTheEn
 
   // Stale on ticks 300, 301, 302, 303: the fourth is more than stale_ticks = 3 -> stop at 303,
   // which sends zero torque; the silent drives cannot confirm the disable.
-  const fw::SafetySupervisor& s = loop.supervisor();
+  const fw::SafetySupervisor<2>& s = loop.supervisor();
   EXPECT_EQ(loop.tick_count(), 1000);
   EXPECT_EQ(s.state(), fw::SupervisorState::safe_stop);
   EXPECT_EQ(s.reason(), fw::StopReason::shutdown);

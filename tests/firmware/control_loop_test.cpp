@@ -76,7 +76,7 @@ RunResult run_sim(double rate, double duration) {
   EXPECT_TRUE(loop->enable());
   loop->run(rq);
   writer.stop();
-  const fw::SafetySupervisor& s = loop->supervisor();
+  const fw::SafetySupervisor<2>& s = loop->supervisor();
   return {loop->stats().ticks.load(), loop->stats().skipped_periods.load(), writer.rms_tracking_error(),
           nlohmann::json::parse(fw::stats_json(loop->stats(), fw::to_string(s.state()), fw::to_string(s.reason()))),
           s.reason()};

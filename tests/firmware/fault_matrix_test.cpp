@@ -102,7 +102,7 @@ struct Rig {
     ASSERT_EQ(sim::validate(pc), "");
     plant.emplace(link.device(), pc);
     bus.attach(&*plant);
-    hal::Result<std::unique_ptr<fw::CanBackend>> b = fw::CanBackend::create(bus, cfg, "");
+    hal::Result<std::unique_ptr<fw::CanBackend>> b = fw::CanBackend::create(bus, cfg);
     ASSERT_TRUE(b.ok()) << b.error().message;
     can = std::move(b).value();
     backend = std::make_unique<CountingBackend>(*can, bus, clock);
@@ -317,7 +317,7 @@ TEST(FaultMatrix, WrongDlcIsMalformedAndStopsAsStale) {
     return 1;
   };
   r.run();
-  expect_stop(r, fw::StopReason::stale_feedback, kFaultTick, 4, "joint 1: no fresh feedback for 4 ticks");
+  expect_stop(r, fw::StopReason::stale_feedback, kFaultTick, 4, "elbow: no fresh feedback for 4 ticks");
   // The replies to ticks 500..503, to the stop tick's zero torque and to the disable.
   EXPECT_EQ(r.backend->counter("malformed"), 6U);
 }
@@ -378,7 +378,7 @@ TEST(FaultMatrix, NanFeedbackIsDiscardedAndStopsAsStale) {
     return 1;
   };
   r.run();
-  expect_stop(r, fw::StopReason::stale_feedback, kFaultTick, 4, "joint 0: no fresh feedback for 4 ticks");
+  expect_stop(r, fw::StopReason::stale_feedback, kFaultTick, 4, "shoulder: no fresh feedback for 4 ticks");
   EXPECT_GE(r.backend->counter("out_of_range"), 4U);
 }
 
@@ -397,7 +397,7 @@ TEST(FaultMatrix, FrozenFeedbackUnderTorqueStops) {
   r.run();
   // The first repeated reading is tick 502's (tick 501 reads the frozen one first): over
   // frozen_ticks = 100 repeats at tick 602.
-  expect_stop(r, fw::StopReason::frozen_feedback, kFaultTick + 1, 101, "joint 0: q = ");
+  expect_stop(r, fw::StopReason::frozen_feedback, kFaultTick + 1, 101, "shoulder: q = ");
   EXPECT_NE(r.stop_transition()->text().find("unchanged for 101 readings"), std::string_view::npos);
 }
 
@@ -414,7 +414,7 @@ TEST(FaultMatrix, PositionJumpStopsOnTheTickThatReadsIt) {
   };
   r.run();
   // Replies altered from tick 500's read on are read by tick 501.
-  expect_stop(r, fw::StopReason::position_jump, kFaultTick + 1, 0, "joint 1: q moved 0.114");
+  expect_stop(r, fw::StopReason::position_jump, kFaultTick + 1, 0, "elbow: q moved 0.114");
 }
 
 TEST(FaultMatrix, SaturatedReadingStops) {
@@ -425,7 +425,7 @@ TEST(FaultMatrix, SaturatedReadingStops) {
   };
   r.run();
   // The end code reads p_max = 12.5 rad: saturation is what is reported, not the position limit.
-  expect_stop(r, fw::StopReason::feedback_saturated, kFaultTick + 1, 0, "joint 0: q = 12.5 rad");
+  expect_stop(r, fw::StopReason::feedback_saturated, kFaultTick + 1, 0, "shoulder: q = 12.5 rad");
 }
 
 TEST(FaultMatrix, LateRepliesAreNotFreshAndStop) {

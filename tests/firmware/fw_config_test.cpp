@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
 namespace fw = sslbpinn::firmware;
 
@@ -42,7 +43,7 @@ TEST(FwConfig, ExampleFilesParse) {
   EXPECT_EQ(od.joints[1].sign, -1.0);
   EXPECT_EQ(od.safety.on_safe_stop, fw::OnSafeStop::hold);
   const sslbpinn::hal::MotorDriverConfig m = fw::motor_driver_config(od);
-  EXPECT_DOUBLE_EQ(m.joints[0].torque_limit, 15.0 / 9.0);
+  EXPECT_DOUBLE_EQ(m.joints[0].torque_max, 15.0 / 9.0);
 }
 
 TEST(FwConfig, ControllerTablesUseTheSimParser) {
@@ -85,6 +86,9 @@ TEST(FwConfig, BadValuesNameKeyValueAndRange) {
       {"[loop]\nspeed = 1\n", "loop.speed", "1", "the keys of [loop]"},
       {"[bus]\ninterface = \"\"\n", "bus.interface", "\"\"", "1 to 15 characters"},
       {"[bus]\nhost_id = 4096\n", "bus.host_id", "4096", "[0, 2047]"},
+      {"[bus]\nbitrate = 2e6\n", "bus.bitrate", "2e+06", "[10000, 1e6] [bit/s]"},
+      {"[bus]\nmax_load = 0.0\n", "bus.max_load", "0", "(0, 1]"},
+      {"[bus]\nmax_load = 1.5\n", "bus.max_load", "1.5", "(0, 1]"},
       {"[safety]\nstale_ticks = 0\n", "safety.stale_ticks", "0", "[1, 1000]"},
       {"[safety]\non_safe_stop = \"retry\"\n", "safety.on_safe_stop", "\"retry\"", "\"exit\", \"hold\""},
       {"[safety]\noverrun_window = 0.0\n", "safety.overrun_window", "0", "(0, 3600]"},
@@ -101,6 +105,11 @@ TEST(FwConfig, BadValuesNameKeyValueAndRange) {
       {std::string(kTwoJoints) + "protocol = \"odrive\"\n", "joints[1].protocol", "odrive", "joints[0]"},
       {std::string(kTwoJoints) + "limits = \"AK99\"\n", "joints[1].limits", "\"AK99\"", "AK80-9"},
       {"[[joints]]\nname = \"a\"\n[[joints]]\nname = \"a\"\n", "joints[1].name", "\"a\"", "no other joint"},
+      {"[[joints]]\nname = \"a\"\n[[joints]]\nname = \"upper arm\"\n", "joints[1].name", "\"upper arm\"",
+       "1 to 31 letters, digits"},
+      {"[[joints]]\nname = \"a\"\n[[joints]]\nname = \"\"\n", "joints[1].name", "\"\"", "1 to 31 letters"},
+      {"[[joints]]\nname = \"a\"\n[[joints]]\nname = \"" + std::string(32, 'x') + "\"\n", "joints[1].name",
+       "\"" + std::string(32, 'x') + "\"", "1 to 31"},
       {std::string(kTwoJoints) + "[joints.ranges]\nt_min = 5.0\nt_max = 1.0\n", "joints[1].ranges", "custom", "t_min"},
       {"[bus]\ninterface = \"vcan0\"\n[[joints]]\nname = \"a\"\nmotor_id = 1\n[[joints]]\nname = \"b\"\nmotor_id = 1\n",
        "joints", "motor ids and mapping", "1"},
@@ -239,7 +248,7 @@ TEST(JointLimits, TorqueLimitBeyondWhatTheDriveCanBeCommandedIsRefused) {
   const fw::FwConfig c = fw::parse_fw_config(can_joints(gear9 + "torque_max = 162.0\n"), "ok.toml");
   EXPECT_DOUBLE_EQ(fw::commandable_torque(c.joints[0]), 162.0);
   // The driver's own limit is then exactly the drive's range: nothing is clamped below torque_max.
-  EXPECT_DOUBLE_EQ(fw::motor_driver_config(c).joints[0].torque_limit, 18.0);
+  EXPECT_DOUBLE_EQ(fw::motor_driver_config(c).joints[0].torque_max, 18.0);
   // An AK70-10 gives 25 N m.
   EXPECT_NO_THROW((void)fw::parse_fw_config(can_joints("limits = \"AK70-10\"\ntorque_max = 25.0\n"), "ok.toml"));
   expect_refused(can_joints("limits = \"AK70-10\"\ntorque_max = 25.5\n"), "joints[0].torque_max", "25.5",
@@ -272,4 +281,54 @@ TEST(JointLimits, ShippedConfigurationsAreInsideTheirDrivesRange) {
     SCOPED_TRACE(file);
     EXPECT_NO_THROW((void)fw::load_fw_config(file));
   }
+}
+
+// Each bus's worst-case load (hal/bus_load.hpp) is checked before anything moves: two MIT drives
+// cost 500 bits a tick, half of 1 Mbit/s at 1 kHz; two ODrive axes 462.7.
+TEST(FwConfig, ABusLoadAboveMaxLoadIsRefusedWithTheLoadAndTheFramesPerTick) {
+  const std::string mit = "[bus]\ninterface = \"vcan0\"\n[[joints]]\nname = \"a\"\nmotor_id = 1\n"
+                          "torque_max = 17.0\nvelocity_max = 40.0\n"
+                          "[[joints]]\nname = \"b\"\nmotor_id = 2\ntorque_max = 17.0\nvelocity_max = 40.0\n";
+  const fw::FwConfig ok = fw::parse_fw_config(mit, "ok.toml");
+  const std::vector<fw::BusLoad> loads = fw::bus_loads(ok);
+  ASSERT_EQ(loads.size(), 1u);
+  EXPECT_EQ(loads[0].interface, "vcan0");
+  EXPECT_EQ(loads[0].drives, 2u);
+  EXPECT_EQ(loads[0].frames_per_tick, 4.0);
+  EXPECT_EQ(loads[0].bits_per_tick, 500.0);
+  EXPECT_DOUBLE_EQ(loads[0].load, 0.5);
+  EXPECT_EQ(fw::describe(loads[0], ok), "2 drives, 4 frames (500 bits) per tick at 1000 Hz on 1000 kbit/s, worst case");
+
+  // 1.5 kHz: 75 %, under the default 80 %; at max_load 0.7 it is refused.
+  EXPECT_NO_THROW((void)fw::parse_fw_config("[loop]\nrate = 1500.0\n" + mit, "ok.toml"));
+  const std::string tight = "[loop]\nrate = 1500.0\n" + std::string(mit).insert(std::string("[bus]\n").size(),
+                                                                                 "max_load = 0.7\n");
+  fw::ConfigError e = refused(tight);
+  EXPECT_EQ(e.key(), "load of bus vcan0");
+  EXPECT_EQ(e.value(), "75 % (2 drives, 4 frames (500 bits) per tick at 1500 Hz on 1000 kbit/s, worst case)");
+  EXPECT_NE(e.allowed().find("bus.max_load = 70 %"), std::string::npos) << e.allowed();
+  // 250 kbit/s at 1 kHz: 200 %.
+  e = refused(std::string(mit).insert(std::string("[bus]\n").size(), "bitrate = 250e3\n"));
+  EXPECT_EQ(e.value(), "200 % (2 drives, 4 frames (500 bits) per tick at 1000 Hz on 250 kbit/s, worst case)");
+
+  // The in-process plant has no bus to fill.
+  fw::FwConfig sim = ok;
+  sim.bus.interface = "sim";
+  sim.loop.rate = 5000.0;
+  EXPECT_NO_THROW(fw::validate(sim, "sim"));
+  // ... but the same joints on vcan0 at 5 kHz are refused after the command line moved them there.
+  sim.bus.interface = "vcan0";
+  try {
+    fw::validate(sim, "ok.toml with the command line");
+    ADD_FAILURE() << "accepted 250 % on vcan0";
+  } catch (const fw::ConfigError& err) {
+    EXPECT_EQ(err.key(), "load of bus vcan0");
+    EXPECT_EQ(err.value().substr(0, 6), "250 % ");
+  }
+
+  const std::string odrive = "[bus]\ninterface = \"can0\"\n[[joints]]\nname = \"a\"\nprotocol = \"odrive\"\nmotor_id = 1\n"
+                             "[[joints]]\nname = \"b\"\nprotocol = \"odrive\"\nmotor_id = 2\n";
+  const fw::FwConfig od = fw::parse_fw_config(odrive, "od.toml");
+  EXPECT_NEAR(fw::bus_loads(od)[0].load, 0.4627, 1e-12);
+  EXPECT_EQ(fw::describe(fw::bus_loads(od)[0], od), "2 drives, 4.02 frames (463 bits) per tick at 1000 Hz on 1000 kbit/s, worst case");
 }

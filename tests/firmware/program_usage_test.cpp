@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -191,3 +192,82 @@ TEST(ProgramUsage, PlantValidFlagsReachTheBus) {
 }
 
 }  // namespace
+
+// --check-config: every shipped configuration passes and prints its plan; a bad one fails with the
+// message a start with --config gives, and neither writes an output nor opens the bus.
+TEST(ProgramUsage, CheckConfigPrintsThePlanOfEveryShippedConfiguration) {
+  TempDir dir;
+  const std::string cfg_dir = SSLBPINN_FW_CONFIG_DIR;
+  const std::string hil_dir = SSLBPINN_HIL_CONFIG_DIR;
+  struct Shipped {
+    std::string file, bus_line;
+  };
+  const Shipped shipped[] = {
+      {cfg_dir + "/fw-sim.toml", "bus: sim (the in-process plant, no CAN)"},
+      {cfg_dir + "/fw-vcan-mit.toml",
+       "bus vcan0: load 50.0 % (limit 80 %): 2 drives, 4 frames (500 bits) per tick at 1000 Hz on 1000 kbit/s, "
+       "worst case"},
+      {cfg_dir + "/fw-can-odrive.toml",
+       "bus can0: load 46.3 % (limit 80 %): 2 drives, 4.02 frames (463 bits) per tick at 1000 Hz on 1000 kbit/s, "
+       "worst case"},
+      {hil_dir + "/fw-hil-mit.toml", "bus vcan0: load 50.0 % (limit 80 %)"},
+      {hil_dir + "/fw-hil-odrive.toml", "bus vcan0: load 46.3 % (limit 80 %)"},
+      {std::string(SSLBPINN_FW_BENCH_DIR) + "/fw-soak.toml", "bus: sim"},
+  };
+  for (const Shipped& s : shipped) {
+    SCOPED_TRACE(s.file);
+    const Exit r = run(dir, SSLBPINN_FW_BIN, {"--check-config", s.file});
+    EXPECT_EQ(r.code, 0) << r.output;
+    EXPECT_EQ(first_line(r.output), "configuration: " + s.file);
+    EXPECT_NE(r.output.find("\n" + s.bus_line), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("controller: sslbpinn, 2 joints; weights M 165, C 179, F 149, G off"), std::string::npos)
+        << r.output;
+    EXPECT_NE(r.output.find("\njoints:\n"), std::string::npos) << r.output;
+  }
+  // The joints' lines: name, protocol, bus, motor id, sign, gear ratio, zero offset and limits.
+  const Exit od = run(dir, SSLBPINN_FW_BIN, {"--check-config", cfg_dir + "/fw-can-odrive.toml"});
+  EXPECT_NE(od.output.find("\n  shoulder     odrive   can0         0    +1        9          0         15"),
+            std::string::npos) << od.output;
+  EXPECT_NE(od.output.find("\n  elbow        odrive   can0         1    -1        9"), std::string::npos) << od.output;
+  // Outputs are neither created nor locked.
+  const std::string outputs = dir.write("outputs.toml", "[telemetry]\ncsv = \"" + (dir / "trace.csv").string() +
+                                                          "\"\n[weights]\nsave = \"" + (dir / "w.toml").string() +
+                                                          "\"\n").string();
+  const Exit r = run(dir, SSLBPINN_FW_BIN, {"--check-config", outputs});
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("telemetry: csv " + (dir / "trace.csv").string() + " every 1 ticks"), std::string::npos)
+      << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "trace.csv"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "w.toml"));
+}
+
+TEST(ProgramUsage, CheckConfigRefusesWhatAStartRefusesWithTheSameMessage) {
+  TempDir dir;
+  const std::string overloaded = dir.write("busy.toml",
+                                           "[loop]\nrate = 2000.0\n[bus]\ninterface = \"vcan9\"\n"
+                                           "[[joints]]\nname = \"a\"\nmotor_id = 1\ntorque_max = 10.0\nvelocity_max = 40.0\n"
+                                           "[[joints]]\nname = \"b\"\nmotor_id = 2\ntorque_max = 10.0\nvelocity_max = 40.0\n")
+                                     .string();
+  const Exit check = run(dir, SSLBPINN_FW_BIN, {"--check-config", overloaded, "--duration", "0.01"});
+  EXPECT_EQ(check.code, 2) << check.output;
+  EXPECT_EQ(first_line(check.output),
+            "sslbpinn-fw: " + overloaded +
+                " with the command line: load of bus vcan9 = 100 % (2 drives, 4 frames (500 bits) per tick at 2000 Hz "
+                "on 1000 kbit/s, worst case); allowed: at most bus.max_load = 80 %: lower loop.rate, raise "
+                "bus.bitrate or spread the joints over more buses");
+  // A start gives the same line before it opens anything (vcan9 does not exist).
+  const Exit start = run(dir, SSLBPINN_FW_BIN, {"--config", overloaded, "--duration", "0.01", "--no-rt", "--quiet"});
+  EXPECT_EQ(start.code, 2) << start.output;
+  EXPECT_EQ(first_line(start.output), first_line(check.output));
+  // The command line's overrides count: at 1 kHz the same file passes.
+  const Exit slower = run(dir, SSLBPINN_FW_BIN, {"--check-config", overloaded, "--rate", "1000"});
+  EXPECT_EQ(slower.code, 0) << slower.output;
+  // Weights outside the projection's ball are refused as at a start.
+  const std::string big = dir.write("big.toml", "[weights]\ninit_bound = 10.0\n").string();
+  const Exit w = run(dir, SSLBPINN_FW_BIN, {"--check-config", big});
+  EXPECT_EQ(w.code, 2) << w.output;
+  EXPECT_NE(w.output.find("weights drawn U(-b, b) with weights.init_bound = b = 10"), std::string::npos) << w.output;
+  // --config and --check-config together are a usage error.
+  const Exit both = run(dir, SSLBPINN_FW_BIN, {"--config", big, "--check-config", big});
+  EXPECT_EQ(both.code, 2) << both.output;
+}

@@ -380,7 +380,7 @@ TEST_F(MitDriverTest, CommandsAreClampedAndNonFiniteTorqueBecomesZero) {
 }
 
 TEST_F(MitDriverTest, HostTorqueLimitIsAppliedOnTheMotorSide) {
-  config_.joints[1].torque_limit = 1.0;  // motor side: joint torque 3 -> motor -1.5 -> clamp -1.0
+  config_.joints[1].torque_max = 1.0;  // motor side: joint torque 3 -> motor -1.5 -> clamp -1.0
   Result<MotorDriver> d = MotorDriver::create(link_.host(), config_);
   ASSERT_TRUE(d.ok());
   driver_.emplace(std::move(d).value());
@@ -451,8 +451,8 @@ TEST(MitDriverConfig, ValidationNamesFieldValueAndRange) {
   c.joints[1].gear_ratio = -2.0;
   EXPECT_EQ(MotorDriver::validate(c), "joints[1].gear_ratio = -2: must be finite and > 0");
   c = two_joint_config();
-  c.joints[0].direction = 0.5;
-  EXPECT_EQ(MotorDriver::validate(c), "joints[0].direction = 0.5: must be +1 or -1");
+  c.joints[0].sign = 0.5;
+  EXPECT_EQ(MotorDriver::validate(c), "joints[0].sign = 0.5: must be +1 or -1");
   c = two_joint_config();
   c.joints[1].motor_id = 1;
   EXPECT_EQ(MotorDriver::validate(c), "joints[1].motor_id = 1: already used by joints[0]");
@@ -468,10 +468,10 @@ TEST(MitDriverConfig, ValidationNamesFieldValueAndRange) {
   EXPECT_EQ(MotorDriver::validate(c),
             "joints[1].mit_limits: v_min = -50, v_max = -60: allowed -10000 <= v_min < v_max <= 10000 [rad/s]");
   c = two_joint_config();
-  c.joints[0].torque_limit = std::numeric_limits<double>::quiet_NaN();
+  c.joints[0].torque_max = std::numeric_limits<double>::quiet_NaN();
   const Result<MotorDriver> r = MotorDriver::create(link.host(), c);
   ASSERT_FALSE(r.ok());
-  EXPECT_EQ(r.error().message, "joints[0].torque_limit = nan: must be > 0 (inf = none)");
+  EXPECT_EQ(r.error().message, "joints[0].torque_max = nan: must be > 0 (inf = none)");
 }
 
 }  // namespace

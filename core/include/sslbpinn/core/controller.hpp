@@ -1,4 +1,5 @@
-// The SS-LbPINN adaptive controller (and its baseline): control law, prediction error, update laws.
+// The SS-LbPINN adaptive controller (and its baseline): control law, prediction error, update laws
+// (docs/math.md, sections 3 and 4).
 //
 // One step(): tau from the current estimates, then the estimates advanced by dt (forward Euler)
 // with derivatives computed at t. Everything is fixed-size and lives in the object: no heap,
@@ -100,17 +101,9 @@ class Controller {
 
   [[nodiscard]] Weights weights() const noexcept { return w_.unpadded(); }
   [[nodiscard]] WeightRates weight_rates() const noexcept { return rate_[cur_].unpadded(); }
-  [[nodiscard]] double weight_norm_M() const noexcept { return w_.M.norm(); }
-  [[nodiscard]] double weight_norm_C() const noexcept { return w_.C.norm(); }
-  [[nodiscard]] double weight_norm_F() const noexcept { return w_.F.norm(); }
-  [[nodiscard]] double weight_norm_G() const noexcept { return w_.G.norm(); }
   [[nodiscard]] double ehat() const noexcept { return ehat_; }
   [[nodiscard]] const Diagnostics& diagnostics() const noexcept { return diag_; }
   [[nodiscard]] const Counters& counters() const noexcept { return counters_; }
-
-  // Estimates at the last step's state, as matrices.
-  [[nodiscard]] Mat<N> M_hat() const noexcept { return unvec<N>(diag_.phi_M); }
-  [[nodiscard]] Mat<N> C_hat() const noexcept { return unvec<N>(diag_.phi_C); }
 
   // One tick: returns tau and advances thetahat and Ehat by dt.
   const VecN& step(const JointState<N>& m, const DesiredSample<N>& d, double dt) noexcept {

@@ -13,10 +13,8 @@ namespace sslbpinn::firmware {
 
 class CanBackend final : public Backend {
  public:
-  // `bus` must outlive the backend. `ifname` names the SocketCAN interface whose TX queue
-  // flush_tx_queue() drops (empty for an in-process bus). Fails with the driver's message.
-  [[nodiscard]] static hal::Result<std::unique_ptr<CanBackend>> create(hal::CanBus& bus, const FwConfig& config,
-                                                                        std::string ifname);
+  // `bus` must outlive the backend. Fails with the driver's message.
+  [[nodiscard]] static hal::Result<std::unique_ptr<CanBackend>> create(hal::CanBus& bus, const FwConfig& config);
 
   [[nodiscard]] std::string_view name() const noexcept override { return "can"; }
   // The driver's enable sequence. A fault latched before (stuck TX queue, bus-off on write, a drive
@@ -26,18 +24,15 @@ class CanBackend final : public Backend {
   hal::ActuatorStatus disable(std::int64_t deadline_ns) noexcept override { return driver_.disable(deadline_ns); }
   void read(std::int64_t deadline_ns, BackendFeedback& out) noexcept override;
   void write(const std::array<double, 2>& tau, double dt) noexcept override;
-  // Link down and up (rtnetlink, hal::flush_link_queue): the kernel frees the interface's queue.
-  // Needs CAP_NET_ADMIN; without it the text says so and how to do it by hand.
+  // The bus's flush (hal::CanBus::flush_tx_queue; on SocketCAN the link goes down and up).
   std::string flush_tx_queue() override;
   [[nodiscard]] std::vector<std::pair<std::string, std::uint64_t>> counters() const override;
   [[nodiscard]] const hal::MotorDriver& driver() const noexcept { return driver_; }
 
  private:
-  CanBackend(hal::CanBus& bus, hal::MotorDriver driver, std::string ifname)
-      : bus_(&bus), driver_(std::move(driver)), ifname_(std::move(ifname)) {}
+  CanBackend(hal::CanBus& bus, hal::MotorDriver driver) : bus_(&bus), driver_(std::move(driver)) {}
   hal::CanBus* bus_;
   hal::MotorDriver driver_;
-  std::string ifname_;
   hal::ActuatorStatus fault_{};  // latched tx_queue_stuck / bus_off on write / drive_fault, until enable()
 };
 

@@ -70,7 +70,7 @@ class ControlLoop {
   // The stop actions after a tick moved to safe-stop: disable the drives, flush on bus reasons.
   void finish_safe_stop();
 
-  [[nodiscard]] const SafetySupervisor& supervisor() const noexcept;
+  [[nodiscard]] const SafetySupervisor<kFwJoints>& supervisor() const noexcept;
   [[nodiscard]] LoopStats& stats() noexcept;
   [[nodiscard]] TickRing& ticks() noexcept;
   [[nodiscard]] EventRing& events() noexcept;

@@ -65,6 +65,13 @@ struct RuntimeConfig {
 [[nodiscard]] RuntimeConfig load_config(const std::filesystem::path& file,
                                         const RuntimeConfig& base = RuntimeConfig{});
 
+// The same without the final validate(): for a caller that applies command-line overrides and
+// then validates once. Types, unknown keys and integer ranges are still checked while reading.
+[[nodiscard]] RuntimeConfig read_config(std::string_view text, const std::string& source,
+                                        const RuntimeConfig& base = RuntimeConfig{});
+[[nodiscard]] RuntimeConfig read_config_file(const std::filesystem::path& file,
+                                             const RuntimeConfig& base = RuntimeConfig{});
+
 // Throws ConfigError for the first invalid value (core::validate, then plant and simulation).
 void validate(const RuntimeConfig& config, const std::string& source);
 

@@ -5,7 +5,7 @@
 //   [simulation]  q0 qd0 noise snr_db plant_substeps qdd_average_window literal_typo (the sim
 //                 backend's plant; rate and duration are [loop] rate and --duration here)
 //   [loop]        rate priority cpu read_timeout duration lock_memory dma_latency
-//   [bus]         interface host_id max_consecutive_tx_drops
+//   [bus]         interface host_id max_consecutive_tx_drops bitrate max_load
 //   [[joints]]    exactly two: name protocol motor_id limits | [joints.ranges] sign gear_ratio
 //                 zero_offset torque_max velocity_max position_min position_max tracking_error_max
 //   [safety]      stale_ticks feedback_max_age overrun_budget overrun_window stall_periods
@@ -23,6 +23,7 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "sslbpinn/firmware/config_error.hpp"
 #include "sslbpinn/firmware/controller_toml.hpp"
@@ -41,6 +42,8 @@ inline constexpr ValueRange kGearRatioRange{1e-3, 1e4, false, ""};
 inline constexpr ValueRange kJointTorqueRange{0.0, 1e6, true, "N m"};  // torque_max
 inline constexpr ValueRange kJointVelocityRange{0.0, 1e4, true, "rad/s"};  // velocity_max
 // zero_offset, position_min and position_max: kAngleRange (controller_toml.hpp).
+inline constexpr ValueRange kBusBitrateRange{1e4, 1e6, false, "bit/s", "classical CAN"};
+inline constexpr ValueRange kBusMaxLoadRange{0.0, 1.0, true, "", "fraction of the bitrate"};
 
 struct LoopConfig {
   double rate = 1000.0;        // [Hz], in [1, 20000]
@@ -56,8 +59,13 @@ struct BusConfig {
   std::string interface = "sim";  // "sim" (in-process plant) or a SocketCAN interface name
   std::uint32_t host_id = 0;      // MIT replies go to this ID
   std::uint32_t max_consecutive_tx_drops = 3;
+  double bitrate = 1e6;   // [bit/s] as the interface is set up (ip link ... bitrate)
+  double max_load = 0.8;  // worst-case load above this fraction of the bitrate: refuse to start
   [[nodiscard]] bool is_sim() const noexcept { return interface == "sim"; }
 };
+
+// A joint's name names it in logs and columns: 1 to this many of [A-Za-z0-9_.-].
+inline constexpr std::size_t kMaxJointNameLength = 31;
 
 struct JointConfig {
   std::string name;
@@ -120,12 +128,29 @@ struct FwConfig {
 // Parses the text of a firmware configuration file; `source` names it in errors.
 [[nodiscard]] FwConfig parse_fw_config(std::string_view text, const std::string& source);
 [[nodiscard]] FwConfig load_fw_config(const std::filesystem::path& file);
+// The same without the final validate(), for a caller that applies command-line overrides and
+// then validates once (types, unknown keys and integer ranges are checked while reading).
+[[nodiscard]] FwConfig read_fw_config(std::string_view text, const std::string& source);
+[[nodiscard]] FwConfig read_fw_config_file(const std::filesystem::path& file);
 
 // Re-checks a configuration after command-line overrides (e.g. --bus, --duration, --rate).
 void validate(const FwConfig& c, const std::string& source);
 
 // safety.feedback_max_age in nanoseconds, its default resolved (one period plus the read timeout).
 [[nodiscard]] std::int64_t feedback_max_age_ns(const FwConfig& c) noexcept;
+
+// The worst-case traffic of one CAN bus at the loop rate (hal/bus_load.hpp, docs/can.md).
+struct BusLoad {
+  std::string interface;
+  std::size_t drives = 0;
+  double frames_per_tick = 0.0;
+  double bits_per_tick = 0.0;
+  double load = 0.0;  // fraction of the bus's bitrate
+};
+// One entry per bus the joints are on.
+[[nodiscard]] std::vector<BusLoad> bus_loads(const FwConfig& c);
+// "2 drives, 4 frames (500 bits) per tick at 1000 Hz on 1000 kbit/s, worst case"
+[[nodiscard]] std::string describe(const BusLoad& l, const FwConfig& c);
 
 // The motor driver's view of the joints (CAN backends).
 [[nodiscard]] hal::MotorDriverConfig motor_driver_config(const FwConfig& c);

@@ -47,6 +47,9 @@ enum class StopReason : std::uint8_t {
 // Most late ticks one overrun window can count (sizes the sliding window's ring).
 inline constexpr int kMaxOverrunBudget = 10000;
 
+// A joint's name as messages give it (the configuration's [[joints]] name; empty: "joint <index>").
+using JointLabel = std::array<char, 32>;
+
 template <std::size_t N>
 struct SafetyLimitsT {
   int stale_ticks = 3;
@@ -58,6 +61,7 @@ struct SafetyLimitsT {
   double jump_margin = 0.01;        // [rad] allowed beyond velocity_max * elapsed between readings
   std::array<double, N> torque_max{}, velocity_max{}, position_min{}, position_max{};
   std::array<double, N> tracking_error_max{};  // [rad]; 0 = no check
+  std::array<JointLabel, N> names{};
 };
 
 // One tick's inputs.
@@ -87,16 +91,18 @@ struct Transition {
   [[nodiscard]] std::string_view text() const noexcept;
 };
 
+// N joints (1 to hal::kMaxJoints); the definitions are compiled once for each N (safety_supervisor.cpp).
+template <std::size_t N>
 class SafetySupervisor {
+  static_assert(N >= 1 && N <= hal::kMaxJoints);
+
  public:
-  static constexpr std::size_t N = 2;
+  static constexpr std::size_t kJoints = N;
   using Limits = SafetyLimitsT<N>;
   using Input = SafetyInputT<N>;
 
   // An overrun budget beyond kMaxOverrunBudget is taken as kMaxOverrunBudget (the ring's size).
-  explicit SafetySupervisor(const Limits& limits) noexcept : limits_(limits) {
-    if (limits_.overrun_budget > kMaxOverrunBudget) limits_.overrun_budget = kMaxOverrunBudget;
-  }
+  explicit SafetySupervisor(const Limits& limits) noexcept;
 
   [[nodiscard]] SupervisorState state() const noexcept { return state_; }
   // Why the last safe-stop happened (kept when a failed disable then makes it a fault).
@@ -148,5 +154,14 @@ class SafetySupervisor {
   std::array<int, N> frozen_run_{};
   std::array<double, N> prev_tau_{};
 };
+
+extern template class SafetySupervisor<1>;
+extern template class SafetySupervisor<2>;
+extern template class SafetySupervisor<3>;
+extern template class SafetySupervisor<4>;
+extern template class SafetySupervisor<5>;
+extern template class SafetySupervisor<6>;
+extern template class SafetySupervisor<7>;
+extern template class SafetySupervisor<8>;
 
 }  // namespace sslbpinn::firmware

@@ -25,9 +25,6 @@ class SimBackend final : public Backend {
   void write(const std::array<double, 2>& tau, double dt) noexcept override;
   [[nodiscard]] std::vector<std::pair<std::string, std::uint64_t>> counters() const override;
 
-  // The true plant state (no measurement noise).
-  [[nodiscard]] std::array<double, 2> true_q() const noexcept;
-
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <string_view>
 
 #include "sslbpinn/hal/can_frame.hpp"
@@ -69,6 +70,10 @@ class CanBus {
   // The time on the clock received frames are stamped with and deadlines are given on
   // (CLOCK_MONOTONIC; a simulated bus may run on a virtual clock).
   [[nodiscard]] virtual std::int64_t now_ns() const noexcept { return monotonic_now_ns(); }
+  // Not for the tick (it may allocate and take up to a second): drops every frame still waiting to
+  // be sent. A queue kept while the drives did not acknowledge goes out the moment the bus
+  // returns, stale commands included. Returns what was done, for the log.
+  [[nodiscard]] virtual std::string flush_tx_queue() { return "in-process bus: no interface queue to flush"; }
 
  protected:
   CanBus() = default;

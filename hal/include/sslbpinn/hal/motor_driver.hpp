@@ -20,19 +20,20 @@ enum class MotorProtocol : std::uint8_t { mit, odrive };
 // How one joint maps onto one drive.
 //
 // Convention (motor side = what the drive reports and accepts, after its own gearbox):
-//   joint position = direction * (motor position - zero_offset) / gear_ratio
-//   joint velocity = direction * motor velocity / gear_ratio
-//   joint torque   = direction * motor torque * gear_ratio
-//   motor torque command = direction * joint torque / gear_ratio
+//   joint position = sign * (motor position - zero_offset) / gear_ratio
+//   joint velocity = sign * motor velocity / gear_ratio
+//   joint torque   = sign * motor torque * gear_ratio
+//   motor torque command = sign * joint torque / gear_ratio
 // so power is the same on both sides. zero_offset is in motor radians. gear_ratio is an external
 // reduction (> 0); an AK80-9 already reports its output shaft, so it is 1 there.
 struct JointMapping {
   std::uint32_t motor_id{0};  // MIT: motor CAN ID (1..255, != host_id); ODrive: node id (0..63)
-  double direction{1.0};      // +1 or -1
+  double sign{1.0};           // +1 or -1: the joint turns with (+1) or against (-1) the motor
   double gear_ratio{1.0};
   double zero_offset{0.0};    // rad, motor side
-  // Host-side limit on the motor torque command [N m], applied before the protocol's own range.
-  double torque_limit{std::numeric_limits<double>::infinity()};
+  // Host-side bound on the motor torque command [N m] (motor side: the joint's torque_max / gear_ratio),
+  // applied before the protocol's own range.
+  double torque_max{std::numeric_limits<double>::infinity()};
   MitLimits mit_limits{kAk80_9Limits};  // MIT only: must match what is flashed in the drive
 };
 

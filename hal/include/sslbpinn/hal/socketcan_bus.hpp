@@ -1,6 +1,8 @@
-// SocketCanBus: CanBus over a Linux raw CAN socket (classic, and FD when the interface is FD).
+// SocketCanBus: CanBus over a Linux raw CAN socket (classic, and FD when the interface is FD);
+// why it uses the socket as it does: docs/can.md, section 4.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -54,21 +56,21 @@ class SocketCanBus final : public CanBus {
   [[nodiscard]] CanCounters counters() const noexcept override { return counters_; }
   [[nodiscard]] BusState state() const noexcept override { return state_; }
   [[nodiscard]] bool fd_enabled() const noexcept override { return fd_enabled_; }
+  // Link down and up over rtnetlink (can_link.hpp), which frees the interface's queue. Needs
+  // CAP_NET_ADMIN; without it the text says so and how to do it by hand.
+  [[nodiscard]] std::string flush_tx_queue() override;
 
+  // The socket, for the crash handler's stop frames (signal_guard.hpp), which cannot call send().
   [[nodiscard]] int native_handle() const noexcept { return fd_; }
-  [[nodiscard]] int interface_index() const noexcept { return ifindex_; }
-  // errno of the last failed send/receive/wait (0 if none), for the supervisor's log.
-  [[nodiscard]] int last_errno() const noexcept { return last_errno_; }
 
  private:
-  SocketCanBus(int fd, int ifindex, bool fd_enabled) noexcept;
+  SocketCanBus(int fd, std::string_view ifname, bool fd_enabled) noexcept;
 
   int fd_{-1};
-  int ifindex_{0};
+  std::array<char, 16> ifname_{};  // IFNAMSIZ
   bool fd_enabled_{false};
   BusState state_{BusState::error_active};
   CanCounters counters_{};
-  int last_errno_{0};
 };
 
 }  // namespace sslbpinn::hal

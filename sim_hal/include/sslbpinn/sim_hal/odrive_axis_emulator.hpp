@@ -16,7 +16,7 @@ struct OdriveEmulatorConfig {
   std::int64_t heartbeat_period_ns{100'000'000};  // axis.config.can.heartbeat_rate_ms = 100
   std::int64_t encoder_period_ns{1'000'000};      // encoder_rate_ms = 1 for a 1 kHz loop
   std::int64_t watchdog_timeout_ns{0};            // axis.config.watchdog_timeout; 0 = disabled
-  double torque_limit{std::numeric_limits<double>::infinity()};  // N m
+  double torque_max{std::numeric_limits<double>::infinity()};  // N m
 };
 
 // A pure object: the caller passes frames, the time and the rotor state. Supported: Estop,

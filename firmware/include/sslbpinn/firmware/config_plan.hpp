@@ -1,0 +1,19 @@
+// What a start with a configuration would drive, and how: the text `sslbpinn-fw --check-config` prints.
+#pragma once
+
+#include <string>
+
+#include "sslbpinn/firmware/fw_config.hpp"
+#include "sslbpinn/firmware/weights_file.hpp"
+
+namespace sslbpinn::firmware {
+
+// The number of weights of each network the controller of `c` has (G: 0 without options.gravity_net).
+[[nodiscard]] WeightCounts weight_counts(const FwConfig& c);
+
+// The loop (rate, period, scheduling), the controller (method, net sizes, initial weights), one
+// line per joint (protocol, bus, motor id, sign, gear ratio, zero offset, limits, drive ranges),
+// each bus's worst-case load, the safety limits and the outputs. `source` names the file.
+[[nodiscard]] std::string format_plan(const FwConfig& c, const std::string& source);
+
+}  // namespace sslbpinn::firmware

@@ -1,0 +1,101 @@
+// The start plan of a configuration (see config_plan.hpp).
+#include "sslbpinn/firmware/config_plan.hpp"
+
+#include <cstdarg>
+#include <cstdio>
+
+#include "sslbpinn/core/controller.hpp"
+
+namespace sslbpinn::firmware {
+namespace {
+
+using Ctl = core::Controller<2>;
+
+std::string printf_text(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
+std::string printf_text(const char* fmt, ...) {
+  char buf[512];
+  va_list ap;
+  va_start(ap, fmt);
+  std::vsnprintf(buf, sizeof buf, fmt, ap);
+  va_end(ap);
+  return buf;
+}
+
+std::string seconds_text(double s) { return s >= 1.0 ? printf_text("%.4g s", s) : printf_text("%.4g ms", s * 1e3); }
+
+std::string or_none(const std::string& path) { return path.empty() ? "none" : path; }
+
+}  // namespace
+
+WeightCounts weight_counts(const FwConfig& c) {
+  return {static_cast<std::size_t>(Ctl::NetM::kParams), static_cast<std::size_t>(Ctl::NetC::kParams),
+          static_cast<std::size_t>(Ctl::NetF::kParams),
+          c.runtime.controller.gravity_net ? static_cast<std::size_t>(Ctl::NetG::kParams) : 0u};
+}
+
+std::string format_plan(const FwConfig& c, const std::string& source) {
+  std::string p = printf_text("configuration: %s\n", source.c_str());
+  const LoopConfig& l = c.loop;
+  const std::string sched = l.priority > 0 ? printf_text("SCHED_FIFO priority %d", l.priority) : "SCHED_OTHER";
+  const std::string cpu = l.cpu >= 0 ? printf_text("CPU %d", l.cpu) : "any CPU";
+  const std::string duration = l.duration > 0.0 ? format_double(l.duration) + " s" : "until SIGINT/SIGTERM";
+  p += printf_text("loop: %s Hz (period %s), replies awaited %s into the period, %s, %s, memory %s, duration %s\n",
+                   format_double(l.rate).c_str(), seconds_text(1.0 / l.rate).c_str(),
+                   seconds_text(l.read_timeout / l.rate).c_str(), sched.c_str(), cpu.c_str(),
+                   l.lock_memory ? "locked" : "not locked", duration.c_str());
+
+  const core::ControllerConfig<2>& cc = c.runtime.controller;
+  const WeightCounts n = weight_counts(c);
+  p += printf_text("controller: %s, %zu joints; weights M %zu, C %zu, F %zu, G %s\n",
+                   cc.method == core::Method::sslbpinn ? "sslbpinn" : "baseline", c.joints.size(), n.M, n.C, n.F,
+                   n.G > 0 ? std::to_string(n.G).c_str() : "off (options.gravity_net = false)");
+  const std::string initial = c.weights.initial.empty()
+                                  ? printf_text("U(-%s, %s) seed %llu", format_double(c.weights.init_bound).c_str(),
+                                                format_double(c.weights.init_bound).c_str(),
+                                                static_cast<unsigned long long>(c.weights.seed))
+                                  : c.weights.initial;
+  p += printf_text("initial weights: %s; saved to %s\n", initial.c_str(), or_none(c.weights.save).c_str());
+
+  p += "joints:\n";
+  p += printf_text("  %-12s %-8s %-8s %5s %5s %8s %10s %10s %12s %18s %10s\n", "name", "protocol", "bus", "motor",
+                   "sign", "gear", "zero[rad]", "tau[N m]", "qd[rad/s]", "q[rad]", "e_max[rad]");
+  for (const JointConfig& j : c.joints) {
+    const std::string range =
+        printf_text("[%s, %s]", format_double(j.position_min).c_str(), format_double(j.position_max).c_str());
+    p += printf_text("  %-12s %-8s %-8s %5u %5s %8s %10s %10s %12s %18s %10s\n", j.name.c_str(),
+                     std::string(to_string(j.protocol)).c_str(), c.bus.interface.c_str(), j.motor_id,
+                     j.sign > 0 ? "+1" : "-1", format_double(j.gear_ratio).c_str(),
+                     format_double(j.zero_offset).c_str(), format_double(j.torque_max).c_str(),
+                     format_double(j.velocity_max).c_str(), range.c_str(),
+                     j.tracking_error_max > 0.0 ? format_double(j.tracking_error_max).c_str() : "off");
+  }
+  if (!c.bus.is_sim()) {
+    for (const JointConfig& j : c.joints)
+      if (j.protocol == hal::MotorProtocol::mit) {
+        const hal::MitLimits& r = j.limits;
+        p += printf_text("  %s drive ranges (%s): p [%g, %g] rad, v [%g, %g] rad/s, t [%g, %g] N m\n", j.name.c_str(),
+                         j.limits_name.c_str(), r.p_min, r.p_max, r.v_min, r.v_max, r.t_min, r.t_max);
+      }
+  }
+
+  if (c.bus.is_sim()) {
+    p += "bus: sim (the in-process plant, no CAN)\n";
+  } else {
+    for (const BusLoad& b : bus_loads(c))
+      p += printf_text("bus %s: load %.1f %% (limit %.0f %%): %s\n", b.interface.c_str(), b.load * 100.0,
+                       c.bus.max_load * 100.0, describe(b, c).c_str());
+  }
+
+  const SafetyConfig& s = c.safety;
+  p += printf_text("safety: stale after %d ticks or %s old, stall after %d missed periods, dt at most %d periods, "
+                   "%d late ticks per %s, frozen after %d ticks (0 = off), on a safe stop: %s\n",
+                   s.stale_ticks, seconds_text(static_cast<double>(feedback_max_age_ns(c)) * 1e-9).c_str(),
+                   s.stall_periods, s.max_dt_periods, s.overrun_budget, seconds_text(s.overrun_window).c_str(),
+                   s.frozen_ticks, std::string(to_string(s.on_safe_stop)).c_str());
+  const std::string every = c.telemetry.csv.empty() ? "" : printf_text(" every %d ticks", c.telemetry.decimation);
+  p += printf_text("telemetry: csv %s%s, status line %s\n", or_none(c.telemetry.csv).c_str(), every.c_str(),
+                   c.telemetry.status ? "on" : "off");
+  return p;
+}
+
+}  // namespace sslbpinn::firmware
