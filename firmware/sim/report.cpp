@@ -151,7 +151,8 @@ json settings_json(const Summary& s) {
                   {"gravity_net", cc.gravity_net},
                   {"shadow_prediction_error", cc.shadow_prediction_error},
                   {"prediction_error_feedback", cc.prediction_error_feedback},
-                  {"monitor_loop_gain", cc.monitor_loop_gain}};
+                  {"monitor_loop_gain", cc.monitor_loop_gain},
+                  {"sigma_modification", cc.sigma_modification}};
   j["plant"] = {{"p1", p.p1},   {"p2", p.p2},   {"p3", p.p3}, {"fd1", p.fd1}, {"fd2", p.fd2},
                 {"fs1", p.fs1}, {"fs2", p.fs2}, {"g1", p.g1}, {"g2", p.g2}};
   j["simulation"] = {{"duration", so.duration},

@@ -166,6 +166,7 @@ RuntimeConfig detail::read_config_tables(const toml::table& root, const std::str
     r.boolean("shadow_prediction_error", cc.shadow_prediction_error);
     r.boolean("prediction_error_feedback", cc.prediction_error_feedback);
     r.boolean("monitor_loop_gain", cc.monitor_loop_gain);
+    r.number("sigma_modification", cc.sigma_modification);
     r.reject_unknown();
   }
   {

@@ -26,15 +26,17 @@ constexpr double kBoundEtildeAfter1s = 0.1;
 
 struct Result {
   double rms_e_first10 = 0, rms_e_last10 = 0, rms_etilde = 0, max_etilde_after1 = 0, max_theta = 0;
+  double t_near_bound = -1.0;  // [s] when a weight norm first passed 0.9 theta_bar (-1: never)
   bool finite = true;
 };
 
 template <int N, typename Plant>
 Result run(const Plant& plant_model, core::Method method, std::uint64_t seed, double snr_db,
-           const core::Vec<N>& q0, double duration = 50.0) {
+           const core::Vec<N>& q0, double duration = 50.0, double sigma = 0.0) {
   using Ctl = core::Controller<N>;
   core::ControllerConfig<N> cfg;
   cfg.method = method;
+  cfg.sigma_modification = sigma;
   static Ctl c;
   c = Ctl(cfg);
   std::mt19937_64 rng(seed);
@@ -66,6 +68,7 @@ Result run(const Plant& plant_model, core::Method method, std::uint64_t seed, do
     r.finite = r.finite && tau.allFinite();
     plant.step(tau, dt);
     r.max_theta = std::max({r.max_theta, c.weights().M.norm(), c.weights().C.norm(), c.weights().F.norm()});
+    if (r.t_near_bound < 0.0 && r.max_theta > 0.9 * cfg.bound_M.theta_bar) r.t_near_bound = t;
   }
   r.rms_e_first10 = std::sqrt(s_first / n_first);
   r.rms_e_last10 = std::sqrt(s_last / n_last);
@@ -77,8 +80,9 @@ void report(const Result& r) {
   ::testing::Test::RecordProperty("rms_e_first10", std::to_string(r.rms_e_first10));
   ::testing::Test::RecordProperty("rms_e_last10", std::to_string(r.rms_e_last10));
   ::testing::Test::RecordProperty("rms_etilde", std::to_string(r.rms_etilde));
-  std::printf("rms_e first 10 s %.5f, last 10 s %.5f rad; rms Etilde %.5f, max |Etilde| after 1 s %.5f; max |theta| %.3f\n",
-              r.rms_e_first10, r.rms_e_last10, r.rms_etilde, r.max_etilde_after1, r.max_theta);
+  std::printf("rms_e first 10 s %.5f, last 10 s %.5f rad; rms Etilde %.5f, max |Etilde| after 1 s %.5f; max |theta| %.3f"
+              " (0.9 theta_bar at %.1f s)\n",
+              r.rms_e_first10, r.rms_e_last10, r.rms_etilde, r.max_etilde_after1, r.max_theta, r.t_near_bound);
 }
 
 TEST(ClosedLoop, PaperSetUpTracksWithSsLbPinn) {
@@ -105,6 +109,25 @@ TEST(ClosedLoop, ThreeLinkArmConverges) {
   EXPECT_LT(r.rms_e_last10, kBoundRmsELast10ThreeLink);
   EXPECT_LT(r.rms_e_last10, 0.5 * r.rms_e_first10);
   EXPECT_LT(r.max_etilde_after1, kBoundEtildeAfter1s);
+}
+
+// Over long runs the paper's laws let the weights drift to the projection bound, after which the
+// torque grows without limit; sigma-modification bounds the drift (docs/math.md, section 7).
+TEST(ClosedLoop, LongRunDriftsToTheBoundWithoutSigmaModificationAndStaysBoundedWithIt) {
+  const double duration = 1200.0;
+  const Result paper = run<2>(sim::TwoLinkArm{}, core::Method::sslbpinn, 0, 60.0, core::Vec<2>(0.4, -0.3), duration);
+  const Result sigma =
+      run<2>(sim::TwoLinkArm{}, core::Method::sslbpinn, 0, 60.0, core::Vec<2>(0.4, -0.3), duration, 1e-3);
+  report(paper);
+  report(sigma);
+  // The paper's laws: a weight norm reaches the bound, then the loop leaves tracking for good (the
+  // run ends in NaN; the firmware's supervisor stops it at the torque limit first).
+  EXPECT_GT(paper.t_near_bound, 0.0);
+  EXPECT_TRUE(!paper.finite || paper.rms_e_last10 > 10.0 * kBoundRmsELast10) << paper.rms_e_last10;
+  ASSERT_TRUE(sigma.finite);
+  EXPECT_LT(sigma.max_theta, 12.0);
+  EXPECT_LT(sigma.t_near_bound, 0.0);
+  EXPECT_LT(sigma.rms_e_last10, kBoundRmsELast10);
 }
 
 }  // namespace

@@ -56,6 +56,38 @@ TEST(Controller, BaselineEqualsSsLbPinnWithPredictionErrorTermsOff) {
   EXPECT_GT((c.weights().C - a.weights().C).norm(), 1e-6);
 }
 
+// sigma-modification takes sigma Gamma_i theta_i off each rate before the projection: one step
+// from the same state differs from the paper's by exactly -dt sigma Gamma_i theta_i (the
+// projection inactive well inside theta_bar), for both methods.
+TEST(Controller, SigmaModificationSubtractsSigmaGammaThetaFromEachRate) {
+  for (const core::Method method : {core::Method::sslbpinn, core::Method::baseline}) {
+    core::ControllerConfig<2> paper;
+    paper.method = method;
+    const Ctl warm = run(paper, 500);  // a state from the closed loop (rates, Ehat) shared by both
+    core::ControllerConfig<2> leaky = paper;
+    leaky.sigma_modification = 0.01;
+    Ctl a = warm, b = warm;
+    b.configure(leaky);
+    const Ctl::Weights w0 = warm.weights();
+    const core::JointState<2> m{core::Vec<2>(0.3, -0.1), core::Vec<2>(0.5, 0.2)};
+    const core::DesiredSample<2> d{core::Vec<2>(0.2, 0.1), core::Vec<2>(0.4, 0.3), core::Vec<2>(-0.5, 0.6)};
+    const double dt = 1e-3;
+    (void)a.step(m, d, dt);
+    (void)b.step(m, d, dt);
+    const core::Gains<2>& g = paper.gains;
+    const auto expect_leak = [&](const auto& pa, const auto& pb, const auto& theta, double gamma, const char* net) {
+      const auto expected = (-dt * leaky.sigma_modification * gamma * theta).eval();
+      EXPECT_LT((pb - pa - expected).norm(), 1e-9 * expected.norm()) << net;  // rounding of theta + dt rate
+      EXPECT_GT(expected.norm(), 1e-7) << net;
+    };
+    expect_leak(a.weights().M, b.weights().M, w0.M, g.gamma_M, "M");
+    expect_leak(a.weights().C, b.weights().C, w0.C, g.gamma_C, "C");
+    expect_leak(a.weights().F, b.weights().F, w0.F, g.gamma_F, "F");
+    // The torque of the step is computed before the update: the same.
+    EXPECT_EQ(a.diagnostics().tau, b.diagnostics().tau);
+  }
+}
+
 TEST(Controller, AlgebraicLoopStrategiesAgreeWhereTheLoopContracts) {
   // A mid-run state of the paper's set-up, then one tick with each strategy from the same state.
   core::ControllerConfig<2> cfg;

@@ -68,6 +68,8 @@ TEST(ControllerToml, PaperFileEqualsTheBuiltInDefaults) {
   EXPECT_EQ(c.controller.shadow_prediction_error, d.controller.shadow_prediction_error);
   EXPECT_EQ(c.controller.prediction_error_feedback, d.controller.prediction_error_feedback);
   EXPECT_EQ(c.controller.monitor_loop_gain, d.controller.monitor_loop_gain);
+  EXPECT_EQ(c.controller.sigma_modification, d.controller.sigma_modification);
+  EXPECT_EQ(c.controller.sigma_modification, 0.0);  // the paper's laws
   EXPECT_EQ(c.plant.p1, d.plant.p1);
   EXPECT_EQ(c.plant.p2, d.plant.p2);
   EXPECT_EQ(c.plant.p3, d.plant.p3);
@@ -146,6 +148,9 @@ TEST(ControllerToml, NegativeGainNamesKeyValueAndRange) {
   expect_contains(error_of("[gains]\ngamma_C = -2\n"), {"gains.gamma_C", "-2", "a number in [0, 1e6]"});
   expect_contains(error_of("[projection]\ntheta_bar_F = 0\n"), {"projection.theta_bar_F", "0", "a number in (0, 1e6]"});
   expect_contains(error_of("[projection]\nmargin = 1.0\n"), {"projection.margin", "1", "(0, 1)"});
+  expect_contains(error_of("[options]\nsigma_modification = -0.001\n"),
+                  {"options.sigma_modification", "-0.001", "a number in [0, 1e3] (0 = the paper's laws)"});
+  EXPECT_EQ(parse_config("[options]\nsigma_modification = 0.001\n", "ok.toml").controller.sigma_modification, 0.001);
 }
 
 TEST(ControllerToml, NanAndInfinityAreRejected) {

@@ -155,6 +155,7 @@ class Controller {
     } else {
       rate_[cur_ ^ 1].G.setZero();
     }
+    if (cfg_.sigma_modification > 0.0) apply_leakage();
     if (!(ss && cfg_.algebraic_loop == AlgebraicLoop::fixed_point))  // already projected there
       counters_.M.active += project_update(w_.M, rate_[cur_ ^ 1].M, cfg_.bound_M);
     counters_.C.active += project_update(w_.C, rate_[cur_ ^ 1].C, cfg_.bound_C);
@@ -257,6 +258,7 @@ class Controller {
           NetM::tangent(w_.M, cache_M_, m.qd, &x, tangent_M_);
           NetM::fused_adaptation_product(w_.M, &x, cache_M_, tangent_M_, -u_M, w, rate_[cur_ ^ 1].M);
           rate_[cur_ ^ 1].M *= gm;
+          if (cfg_.sigma_modification > 0.0) rate_[cur_ ^ 1].M -= (cfg_.sigma_modification * gm) * w_.M;
           const bool active = project_update(w_.M, rate_[cur_ ^ 1].M, cfg_.bound_M);
           if (i + 1 == cfg_.fixed_point_iterations) counters_.M.active += active;
           const double step_norm = (rate_[cur_ ^ 1].M - x).norm();
@@ -303,6 +305,18 @@ class Controller {
         break;
       }
     }
+  }
+
+  // sigma-modification: each rate loses sigma Gamma_i thetahat_i (the padding stays zero).
+  void apply_leakage() noexcept {
+    const Gains<N>& g = cfg_.gains;
+    const double s = cfg_.sigma_modification;
+    Padded& r = rate_[cur_ ^ 1];
+    if (!(cfg_.method == Method::sslbpinn && cfg_.algebraic_loop == AlgebraicLoop::fixed_point))  // done there
+      r.M -= (s * g.gamma_M) * w_.M;
+    r.C -= (s * g.gamma_C) * w_.C;
+    r.F -= (s * g.gamma_F) * w_.F;
+    if (cfg_.gravity_net) r.G -= (s * g.gamma_G) * w_.G;
   }
 
   // The M, C and F networks advanced layer by layer together (same hidden shapes): the three

@@ -66,6 +66,11 @@ struct ControllerConfig {
   // previous_tick only: estimate the loop gain Gamma_M |H_w thetadot| / |thetadot| each tick
   // (one extra Hessian-vector product) and count ticks on which it is >= 1.
   bool monitor_loop_gain = true;
+  // Not in the paper: sigma-modification (leakage), thetadot_i -= sigma Gamma_i thetahat_i before
+  // the projection. 0 (default) is the paper's law. The paper's laws let the weights drift to the
+  // projection bound over long runs (docs/math.md, section 7); a small sigma bounds the drift at
+  // the price of a bias toward zero weights.
+  double sigma_modification = 0.0;
 };
 
 // The first invalid field found, with its value and what is allowed; field == nullptr if none.
@@ -82,6 +87,7 @@ inline constexpr double kMaxGain = 1e6;        // alpha, k1..k4, gamma_*, gamma1
 inline constexpr double kMaxThetaBar = 1e6;    // projection.theta_bar_*
 inline constexpr double kMaxXi = 1e3;          // gains.xi entries (their square enters s)
 inline constexpr double kMaxSignEpsilon = 1e3; // options.sign_epsilon
+inline constexpr double kMaxSigma = 1e3;       // options.sigma_modification
 
 template <int N>
 [[nodiscard]] inline ConfigIssue validate(const ControllerConfig<N>& c) noexcept {
@@ -108,6 +114,8 @@ template <int N>
       positive("projection.theta_bar_F", c.bound_F.theta_bar, kMaxThetaBar, gain),
       positive("projection.theta_bar_G", c.bound_G.theta_bar, kMaxThetaBar, gain),
       positive("options.sign_epsilon", c.sign_epsilon, kMaxSignEpsilon, "a number in (0, 1e3]")};
+  if (!(c.sigma_modification >= 0.0 && c.sigma_modification <= kMaxSigma))
+    return {"options.sigma_modification", c.sigma_modification, "a number in [0, 1e3] (0 = the paper's laws)"};
   for (const ConfigIssue& i : checks)
     if (i) return i;
   for (int i = 0; i < N; ++i)
