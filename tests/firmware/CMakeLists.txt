@@ -43,14 +43,15 @@ if(NOT CMAKE_CROSSCOMPILING)
     SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 endif()
 # Tests whose premise is real-time speed (1 and 10 kHz on the wall clock, a plant thread on real
-# time) carry the label realtime as well: the sanitizer and emulated test presets leave it out
+# time) carry the label realtime as well and run alone (RUN_SERIAL): the sanitizer and emulated
+# test presets leave them out
 # (under load the emulated 1 kHz run once skipped 50 periods on its third tick and hit the torque
 # limit). The discovered tests exist only at ctest time, so the label is set by a script ctest
 # reads after their lists.
 file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/realtime_labels.cmake CONTENT [[
 set_tests_properties(ControlLoop.SimTwoSecondsAt1kHz ControlLoop.SimHalfASecondAt10kHz
                      CanBackend.PlantGoesSilentSafeStopWithinFiveTicks
-                     PROPERTIES LABELS "unit;threads;realtime")
+                     PROPERTIES LABELS "unit;threads;realtime" RUN_SERIAL TRUE)
 ]])
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/realtime_labels.cmake)
 sslbpinn_add_test(fault_matrix_test SOURCES fault_matrix_test.cpp LIBS sslbpinn_fw sslbpinn_can_plant)
