@@ -43,9 +43,10 @@ if(SSLBPINN_STATIC)
   target_link_options(sslbpinn-fw PRIVATE -static)
 endif()
 
-# The timing comparison with cyclictest (rt-tests); run by hand, not in CI.
+# The timing comparison with cyclictest (rt-tests); run by hand, not in CI: 5 alternated pairs of
+# 20 s each, SCHED_FIFO 80, 1 kHz, both on CPU 1.
 add_custom_target(fw-bench-cyclictest
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench/loop_vs_cyclictest.sh $<TARGET_FILE:sslbpinn-fw> 10000 80 1000
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench/loop_vs_cyclictest.sh $<TARGET_FILE:sslbpinn-fw> 5 20 80 1000 1
   DEPENDS sslbpinn-fw USES_TERMINAL)
 
 add_subdirectory(sim)
