@@ -82,8 +82,7 @@ std::string format_plan(const FwConfig& c, const std::string& source) {
     p += "bus: sim (the in-process plant, no CAN)\n";
   } else {
     for (const BusLoad& b : bus_loads(c))
-      p += printf_text("bus %s: load %.1f %% (limit %.0f %%): %s\n", b.interface.c_str(), b.load * 100.0,
-                       c.bus.max_load * 100.0, describe(b, c).c_str());
+      p += printf_text("%s\n", load_line(b, c).c_str());
   }
 
   const SafetyConfig& s = c.safety;

@@ -194,8 +194,7 @@ int run_fw(int argc, char** argv) {
                cfg.loop.duration > 0.0 ? (std::to_string(cfg.loop.duration) + " s").c_str() : "until SIGINT/SIGTERM");
   if (!cfg.bus.is_sim())
     for (const BusLoad& l : bus_loads(cfg))
-      std::fprintf(stderr, "sslbpinn-fw: bus %s load %.1f %% (limit %.0f %%): %s\n", l.interface.c_str(), l.load * 100.0,
-                   cfg.bus.max_load * 100.0, describe(l, cfg).c_str());
+      std::fprintf(stderr, "sslbpinn-fw: %s\n", load_line(l, cfg).c_str());
   RtSetup rt;
   if (!no_rt) std::fputs(format_steps(rt.apply(cfg.loop)).c_str(), stderr);
 

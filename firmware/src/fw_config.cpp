@@ -315,6 +315,13 @@ std::string describe(const BusLoad& l, const FwConfig& c) {
   return text;
 }
 
+std::string load_line(const BusLoad& l, const FwConfig& c) {
+  char head[96];
+  std::snprintf(head, sizeof head, "bus %s: load %.1f %% (limit %.0f %%): ", l.interface.c_str(), l.load * 100.0,
+                c.bus.max_load * 100.0);
+  return head + describe(l, c);
+}
+
 hal::MotorDriverConfig motor_driver_config(const FwConfig& c) {
   hal::MotorDriverConfig m;
   m.protocol = c.joints[0].protocol;

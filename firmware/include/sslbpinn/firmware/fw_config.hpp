@@ -151,6 +151,8 @@ struct BusLoad {
 [[nodiscard]] std::vector<BusLoad> bus_loads(const FwConfig& c);
 // "2 drives, 4 frames (500 bits) per tick at 1000 Hz on 1000 kbit/s, worst case"
 [[nodiscard]] std::string describe(const BusLoad& l, const FwConfig& c);
+// "bus vcan0: load 50.0 % (limit 80 %): " then describe(): the line the start and the plan print.
+[[nodiscard]] std::string load_line(const BusLoad& l, const FwConfig& c);
 
 // The motor driver's view of the joints (CAN backends).
 [[nodiscard]] hal::MotorDriverConfig motor_driver_config(const FwConfig& c);
