@@ -33,4 +33,24 @@ ActuatorStatus ActuatorStatus::failure(ActuatorError error, int joint, const cha
   return s;
 }
 
+CounterList JointActuators::counter_list() const {
+  const ActuatorCounters& c = counters();
+  return {{"writes", c.writes},
+          {"reads", c.reads},
+          {"commands_sent", c.commands_sent},
+          {"replies", c.replies},
+          {"missing_replies", c.missing_replies},
+          {"duplicate_replies", c.duplicate_replies},
+          {"late_replies", c.late_replies},
+          {"wrong_id", c.wrong_id},
+          {"unknown_motor", c.unknown_motor},
+          {"malformed", c.malformed},
+          {"out_of_range", c.out_of_range},
+          {"tx_queue_full", c.tx_queue_full},
+          {"tx_errors", c.tx_errors},
+          {"command_clamped", c.command_clamped},
+          {"command_not_finite", c.command_not_finite},
+          {"drive_faults", c.drive_faults}};
+}
+
 }  // namespace sslbpinn::hal

@@ -5,7 +5,12 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
+
+#include "sslbpinn/hal/can_bus.hpp"
 
 namespace sslbpinn::hal {
 
@@ -76,12 +81,22 @@ struct ActuatorCounters {
   std::uint64_t drive_faults{0};        // drive error codes or unexpected drive states seen
 };
 
-// Joint-space actuators behind one bus. The per-tick calls are noexcept and allocation-free:
+// (name, value) pairs for exit summaries and JSON; not for the tick.
+using CounterList = std::vector<std::pair<std::string, std::uint64_t>>;
+
+// Joint-space actuators: the drives of an arm on one or several buses, or a simulated arm. This is
+// the interface the control loop sees. The per-tick calls are noexcept and allocation-free:
 // read_until -> (controller) -> command_torque -> write.
+//
+// read_until's status: ok; no_reply when some joint got no fresh feedback (feedback(j).fresh says
+// which; not a fault by itself); anything else is a fault that must stop the arm (a drive fault,
+// bus-off, a stuck TX queue), reported on every read until the next successful enable().
 class JointActuators {
  public:
   virtual ~JointActuators() = default;
 
+  // What drives the joints, for logs ("sim", "can").
+  [[nodiscard]] virtual std::string_view name() const noexcept = 0;
   [[nodiscard]] virtual std::size_t joint_count() const noexcept = 0;
 
   // Brings every drive into torque control, waiting for confirmation until deadline_ns
@@ -101,6 +116,14 @@ class JointActuators {
 
   [[nodiscard]] virtual const JointFeedback& feedback(std::size_t joint) const noexcept = 0;
   [[nodiscard]] virtual const ActuatorCounters& counters() const noexcept = 0;
+  // The worst state of the buses the joints are on (error_active for a simulated arm).
+  [[nodiscard]] virtual BusState bus_state() const noexcept { return BusState::error_active; }
+
+  // Not for the tick: after a stop for a bus reason, drops what still waits in the interfaces' TX
+  // queues, so no stale command reaches the motors when a bus returns. Returns what was done.
+  [[nodiscard]] virtual std::string flush_tx_queue() { return "nothing queued"; }
+  // Not for the tick: every counter, named (by default those of counters()).
+  [[nodiscard]] virtual CounterList counter_list() const;
 
  protected:
   JointActuators() = default;

@@ -74,6 +74,9 @@ class MotorDriver final : public JointActuators {
                                                       std::span<canid_t> out) noexcept;
   static constexpr std::size_t kMaxReplyIds = 2 * kMaxJoints;
 
+  [[nodiscard]] std::string_view name() const noexcept override {
+    return config_.protocol == MotorProtocol::mit ? "mit" : "odrive";
+  }
   [[nodiscard]] std::size_t joint_count() const noexcept override { return config_.joint_count; }
   ActuatorStatus enable(std::int64_t deadline_ns) noexcept override;
   ActuatorStatus disable(std::int64_t deadline_ns) noexcept override;

@@ -16,13 +16,13 @@
 
 namespace sslbpinn::sim {
 
-template <int N>
 struct PlanarLink {
   double mass = 1.0;         // [kg]
   double length = 0.5;       // [m]
   double com = 0.25;         // distance of the centre of mass from the joint [m]
   double inertia = 0.02;     // about the centre of mass [kg m^2]
   double viscous = 1.0;      // [N m s]
+  double coulomb = 0.0;      // tanh-smoothed Coulomb friction [N m], as the two-link arm's fs
 };
 
 template <int N>
@@ -31,7 +31,7 @@ class PlanarArm {
   static constexpr int kJoints = N;
   using Vec = core::Vec<N>;
   using Mat = core::Mat<N>;
-  using Links = std::array<PlanarLink<N>, static_cast<std::size_t>(N)>;
+  using Links = std::array<PlanarLink, static_cast<std::size_t>(N)>;
 
   PlanarArm() = default;
   explicit PlanarArm(const Links& links) : links_(links) {}
@@ -91,7 +91,11 @@ class PlanarArm {
 
   [[nodiscard]] Vec F(const Vec& qd) const noexcept {
     Vec f;
-    for (int i = 0; i < N; ++i) f(i) = links_[idx(i)].viscous * qd(i);
+    for (int i = 0; i < N; ++i) {
+      const PlanarLink& l = links_[idx(i)];
+      f(i) = l.viscous * qd(i);
+      if (l.coulomb != 0.0) f(i) += l.coulomb * std::tanh(qd(i));
+    }
     return f;
   }
   [[nodiscard]] Vec G(const Vec&) const noexcept { return Vec::Zero(); }  // planar
@@ -114,9 +118,9 @@ class PlanarArm {
 // 0.2 kg m^2 like p2), for the genericity checks.
 inline PlanarArm<3> three_link_arm() {
   PlanarArm<3>::Links l{};
-  l[0] = {6.0, 0.6, 0.3, 0.25, 5.0};
-  l[1] = {4.0, 0.5, 0.25, 0.12, 2.0};
-  l[2] = {2.5, 0.4, 0.2, 0.08, 1.0};
+  l[0] = {6.0, 0.6, 0.3, 0.25, 5.0, 0.0};
+  l[1] = {4.0, 0.5, 0.25, 0.12, 2.0, 0.0};
+  l[2] = {2.5, 0.4, 0.2, 0.08, 1.0, 0.0};
   return PlanarArm<3>(l);
 }
 
