@@ -7,6 +7,7 @@ add_library(sslbpinn_config STATIC
   src/controller_toml.cpp
   src/value_range.cpp
   src/weights_file.cpp
+  src/run_metrics.cpp
   src/output_file.cpp
   src/process_lock.cpp)
 add_library(sslbpinn::config ALIAS sslbpinn_config)
@@ -25,13 +26,20 @@ add_library(sslbpinn_fw STATIC
   src/loop_stats.cpp
   src/rt_setup.cpp
   src/signal_guard.cpp
-  src/sim_backend.cpp
   src/can_backend.cpp
   src/control_loop.cpp
+  src/tick_csv.cpp
   src/telemetry_writer.cpp
   src/fw_resources.cpp
   src/fw_app.cpp)
 add_library(sslbpinn::fw ALIAS sslbpinn_fw)
+# The loop for each number of joints in its own translation unit: the fixed-size controller of
+# every N compiles once, and in parallel.
+foreach(N RANGE 1 8)
+  configure_file(src/control_loop_n.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/control_loop_${N}.cpp @ONLY)
+  target_sources(sslbpinn_fw PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/control_loop_${N}.cpp)
+endforeach()
+target_include_directories(sslbpinn_fw PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(sslbpinn_fw PUBLIC sslbpinn_config sslbpinn_hal Threads::Threads
   PRIVATE tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json CLI11::CLI11)
 sslbpinn_warnings(sslbpinn_fw)

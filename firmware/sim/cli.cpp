@@ -165,7 +165,12 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
     firmware::RuntimeConfig cfg;
     if (!config_file.empty()) cfg = firmware::read_config_file(config_file);
     const bool overridden = preset == "paper-levels" || *o_duration || *o_rate || *o_snr || no_noise;
-    if (preset == "paper-levels") cfg.plant.fs1 = cfg.plant.fs2 = 0.0;
+    if (preset == "paper-levels") {
+      if (cfg.plant.kind != sim::ArmModelKind::two_link)
+        throw BadInput("--preset paper-levels: the paper's two-link arm (plant.model = \"two-link\"), not plant.model = \"" +
+                       std::string(firmware::to_string(cfg.plant.kind)) + "\"");
+      cfg.plant.two_link.fs1 = cfg.plant.two_link.fs2 = 0.0;
+    }
     if (*o_duration) cfg.simulation.duration = duration;
     if (*o_rate) cfg.simulation.rate = rate;
     if (*o_snr) {
@@ -186,12 +191,14 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
     if (method == "baseline" || method == "both") summary.methods.push_back(core::Method::baseline);
     // The initial weights, read or drawn, must lie inside the projection's ball.
     if (!weights_in.empty()) {
-      initial = firmware::read_weights(weights_in, weight_counts(cfg.controller.gravity_net));
+      initial = firmware::read_weights(weights_in, firmware::weight_counts(cfg.plant.joints(), cfg.controller.gravity_net));
       firmware::check_within_projection(*initial, cfg.controller, weights_in);
     } else {
       for (std::uint64_t seed : summary.seeds)
         firmware::check_within_projection(
-            initial_weights(seed, cfg.simulation.weight_init_bound, cfg.controller.gravity_net), cfg.controller,
+            firmware::draw_initial_weights(seed, cfg.simulation.weight_init_bound, cfg.plant.joints(),
+                                           cfg.controller.gravity_net),
+            cfg.controller,
             "weights drawn U(-b, b) with simulation.weight_init_bound = b = " +
                 firmware::format_double(cfg.simulation.weight_init_bound) + ", seed " + std::to_string(seed));
     }
@@ -284,7 +291,7 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
         req.plot_block_ticks = plots_dir.empty() ? 0 : plot_block;
         RunResult r = run_experiment(summary.config, req);
         if (!csv.empty())
-          write_trace_csv(run_path(csv, r.method, r.seed, single, ".csv"), r, summary.config.controller.gravity_net);
+          write_trace_csv(run_path(csv, r.method, r.seed, single, ".csv"), r, trace_layout(summary.config));
         r.trace = {};
         r.trace.shrink_to_fit();
         if (!weights_out.empty())

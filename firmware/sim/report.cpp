@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <map>
 #include <optional>
 #include <ostream>
@@ -11,6 +12,7 @@
 
 #include "seeds.hpp"
 #include "sslbpinn/firmware/output_file.hpp"
+#include "sslbpinn/firmware/tick_csv.hpp"
 
 namespace sslbpinn::simapp {
 namespace {
@@ -123,9 +125,18 @@ std::pair<json, json> across_seeds(const std::vector<const RunResult*>& runs) {
 
 json settings_json(const Summary& s) {
   const firmware::RuntimeConfig& c = s.config;
-  const core::Gains<2>& g = c.controller.gains;
-  const sim::TwoLinkParameters& p = c.plant;
+  const core::ScalarGains& g = c.controller.gains;
   const firmware::SimulationOptions& so = c.simulation;
+  const int n = c.plant.joints();
+  const auto list = [n](const std::vector<double>& v, const std::function<double(int)>& fallback) {
+    json a = json::array();
+    for (int i = 0; i < n; ++i) a.push_back(v.empty() ? fallback(i) : v[static_cast<std::size_t>(i)]);
+    return a;
+  };
+  const firmware::ControllerSettings& cc = c.controller;
+  const auto xi = [](int) { return core::Gains<1>::kDefaultXi; };
+  const auto q0 = [n](int i) { return n == 2 ? (i == 0 ? 0.4 : -0.3) : 0.0; };
+  const auto zero = [](int) { return 0.0; };
   json j;
   for (core::Method m : s.methods) j["methods"].push_back(method_name(m));
   j["seeds"] = s.seeds;
@@ -137,8 +148,7 @@ json settings_json(const Summary& s) {
   j["gains"] = {{"alpha", g.alpha},     {"k1", g.k1},         {"k2", g.k2},         {"k3", g.k3},
                 {"k4", g.k4},           {"gamma_M", g.gamma_M}, {"gamma_C", g.gamma_C}, {"gamma_F", g.gamma_F},
                 {"gamma_G", g.gamma_G}, {"gamma1", g.gamma1}, {"gamma2", g.gamma2}, {"gamma3", g.gamma3},
-                {"gamma4", g.gamma4},   {"xi", {g.xi(0), g.xi(1)}}};
-  const core::ControllerConfig<2>& cc = c.controller;
+                {"gamma4", g.gamma4},   {"xi", list(cc.xi, xi)}};
   j["projection"] = {{"theta_bar_M", cc.bound_M.theta_bar}, {"theta_bar_C", cc.bound_C.theta_bar},
                      {"theta_bar_F", cc.bound_F.theta_bar}, {"theta_bar_G", cc.bound_G.theta_bar},
                      {"margin", cc.bound_M.margin}};
@@ -153,15 +163,24 @@ json settings_json(const Summary& s) {
                   {"prediction_error_feedback", cc.prediction_error_feedback},
                   {"monitor_loop_gain", cc.monitor_loop_gain},
                   {"sigma_modification", cc.sigma_modification}};
-  j["plant"] = {{"p1", p.p1},   {"p2", p.p2},   {"p3", p.p3}, {"fd1", p.fd1}, {"fd2", p.fd2},
-                {"fs1", p.fs1}, {"fs2", p.fs2}, {"g1", p.g1}, {"g2", p.g2}};
+  if (c.plant.kind == sim::ArmModelKind::two_link) {
+    const sim::TwoLinkParameters& p = c.plant.two_link;
+    j["plant"] = {{"p1", p.p1},   {"p2", p.p2},   {"p3", p.p3}, {"fd1", p.fd1}, {"fd2", p.fd2},
+                  {"fs1", p.fs1}, {"fs2", p.fs2}, {"g1", p.g1}, {"g2", p.g2}};
+  } else {
+    json links = json::array();
+    for (const sim::PlanarLink& l : c.plant.links)
+      links.push_back({{"mass", l.mass}, {"length", l.length}, {"com", l.com}, {"inertia", l.inertia},
+                       {"viscous", l.viscous}, {"coulomb", l.coulomb}});
+    j["plant"] = {{"model", "planar"}, {"links", links}};
+  }
   j["simulation"] = {{"duration", so.duration},
                      {"rate", so.rate},
                      {"noise", so.noise},
                      {"snr_db", so.noise ? json(so.snr_db) : json(nullptr)},
                      {"plant_substeps", so.plant_substeps},
-                     {"q0", so.q0},
-                     {"qd0", so.qd0},
+                     {"q0", list(so.q0, q0)},
+                     {"qd0", list(so.qd0, zero)},
                      {"literal_typo", so.literal_typo},
                      {"qdd_average_window", so.qdd_average_window},
                      {"weight_init_bound", so.weight_init_bound}};
@@ -207,40 +226,19 @@ std::filesystem::path run_path(const std::filesystem::path& base, core::Method m
   return out;
 }
 
-std::vector<std::string> trace_columns(bool gravity_net) {
-  std::vector<std::string> c = {"t",  "q1", "q2", "qd1", "qd2", "q_d1", "q_d2", "e1", "e2",
-                                "r1", "r2", "tau1", "tau2", "theta_M", "theta_C", "theta_F"};
-  if (gravity_net) c.emplace_back("theta_G");
-  for (const RmsInfo& i : kRmsInfo) c.emplace_back(i.name);
-  return c;
+firmware::CsvLayout trace_layout(const firmware::RuntimeConfig& config) {
+  firmware::CsvLayout l;
+  for (const firmware::JointConfig& j : loop_config(config).joints) l.joint_names.push_back(j.name);
+  l.gravity_net = config.controller.gravity_net;
+  l.truth = true;
+  return l;
 }
 
-void write_trace_csv(const std::filesystem::path& file, const RunResult& run, bool gravity_net) {
+void write_trace_csv(const std::filesystem::path& file, const RunResult& run, const firmware::CsvLayout& layout) {
   AtomicFile out(file);
-  std::string line;
-  for (const std::string& c : trace_columns(gravity_net)) line += (line.empty() ? "" : ",") + c;
-  out.write(line + '\n');
-  char buf[32];
-  const auto put = [&](double v) {
-    std::snprintf(buf, sizeof buf, "%.9g,", v);
-    line += buf;
-  };
-  for (const TraceRow& r : run.trace) {
-    line.clear();
-    put(r.t);
-    for (const auto* a : {&r.q, &r.qd, &r.q_d, &r.e, &r.r, &r.tau}) {
-      put((*a)[0]);
-      put((*a)[1]);
-    }
-    for (std::size_t i = 0; i < (gravity_net ? 4u : 3u); ++i) put(r.theta[i]);
-    for (std::size_t i = 0; i < kRmsCount; ++i) {
-      // Etilde and the skew residual are scalars: the signed value (its RMS is that of the norm).
-      const Rms id = static_cast<Rms>(i);
-      put(id == Rms::Etilde ? r.Etilde : id == Rms::skew ? r.skew : r.norms[i]);
-    }
-    line.back() = '\n';
-    out.write(line);
-  }
+  out.write(firmware::csv_header(layout));
+  char buf[firmware::kMaxCsvRowBytes];
+  for (const firmware::TickRecord& r : run.trace) out.write(std::string(buf, firmware::format_csv_row(r, layout, buf, sizeof buf)));
   out.commit();
 }
 

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "experiment.hpp"
+#include "sslbpinn/firmware/tick_csv.hpp"
 
 namespace sslbpinn::simapp {
 
@@ -35,9 +36,9 @@ struct Summary {
                                              std::string_view extension_in_directory = "");
 
 // Column names of the per-tick CSV (one name per column, the summary's names without "rms_").
-[[nodiscard]] std::vector<std::string> trace_columns(bool gravity_net);
+[[nodiscard]] firmware::CsvLayout trace_layout(const firmware::RuntimeConfig& config);
 // The files are replaced atomically (firmware/output_file.hpp); errors are ConfigError naming them.
-void write_trace_csv(const std::filesystem::path& file, const RunResult& run, bool gravity_net);
+void write_trace_csv(const std::filesystem::path& file, const RunResult& run, const firmware::CsvLayout& layout);
 
 // Block means of every run's norms (one row per block), for plot_results.py.
 void write_plot_csv(const std::filesystem::path& file, const std::vector<RunResult>& runs);

@@ -1,4 +1,4 @@
-// MotorDriver over a CanBus behind the Backend interface (see can_backend.hpp).
+// MotorDriver over a CanBus with the loop's fault latching (see can_backend.hpp).
 #include "sslbpinn/firmware/can_backend.hpp"
 
 namespace sslbpinn::firmware {
@@ -25,31 +25,21 @@ hal::ActuatorStatus CanBackend::enable(std::int64_t deadline_ns) noexcept {
                                       static_cast<int>(b.size()), b.data(), static_cast<int>(f.size()), f.data());
 }
 
-void CanBackend::read(std::int64_t deadline_ns, BackendFeedback& out) noexcept {
+hal::ActuatorStatus CanBackend::read_until(std::int64_t deadline_ns) noexcept {
   const hal::ActuatorStatus st = driver_.read_until(deadline_ns);
   if (st.error == hal::ActuatorError::drive_fault && fault_.ok()) fault_ = st;
-  for (std::size_t j = 0; j < 2; ++j) {
-    const hal::JointFeedback& f = driver_.feedback(j);
-    out.q[j] = f.position;
-    out.qd[j] = f.velocity;
-    out.rx_time_ns[j] = f.rx_time_ns;
-  }
-  out.stale_mask = driver_.stale_mask();
-  out.saturated_mask = driver_.saturated_mask();
-  out.bus = bus_->state();
-  out.fault = fault_;
+  if (!fault_.ok()) return fault_;
+  return st.error == hal::ActuatorError::no_reply ? st : hal::ActuatorStatus::success();
 }
 
-void CanBackend::write(const std::array<double, 2>& tau, double) noexcept {
-  driver_.command_torque(std::span<const double>(tau.data(), tau.size()));
+hal::ActuatorStatus CanBackend::write() noexcept {
   const hal::ActuatorStatus st = driver_.write();
   if ((st.error == hal::ActuatorError::tx_queue_stuck || st.error == hal::ActuatorError::bus_off) && fault_.ok())
     fault_ = st;
+  return st;
 }
 
-std::string CanBackend::flush_tx_queue() { return bus_->flush_tx_queue(); }
-
-std::vector<std::pair<std::string, std::uint64_t>> CanBackend::counters() const {
+hal::CounterList CanBackend::counter_list() const {
   const hal::ActuatorCounters& c = driver_.counters();
   const hal::CanCounters b = bus_->counters();
   return {{"commands_sent", c.commands_sent},     {"replies", c.replies},

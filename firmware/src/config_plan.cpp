@@ -4,12 +4,9 @@
 #include <cstdarg>
 #include <cstdio>
 
-#include "sslbpinn/core/controller.hpp"
 
 namespace sslbpinn::firmware {
 namespace {
-
-using Ctl = core::Controller<2>;
 
 std::string printf_text(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
 std::string printf_text(const char* fmt, ...) {
@@ -28,9 +25,7 @@ std::string or_none(const std::string& path) { return path.empty() ? "none" : pa
 }  // namespace
 
 WeightCounts weight_counts(const FwConfig& c) {
-  return {static_cast<std::size_t>(Ctl::NetM::kParams), static_cast<std::size_t>(Ctl::NetC::kParams),
-          static_cast<std::size_t>(Ctl::NetF::kParams),
-          c.runtime.controller.gravity_net ? static_cast<std::size_t>(Ctl::NetG::kParams) : 0u};
+  return weight_counts(static_cast<int>(c.joints.size()), c.runtime.controller.gravity_net);
 }
 
 std::string format_plan(const FwConfig& c, const std::string& source) {
@@ -44,7 +39,7 @@ std::string format_plan(const FwConfig& c, const std::string& source) {
                    seconds_text(l.read_timeout / l.rate).c_str(), sched.c_str(), cpu.c_str(),
                    l.lock_memory ? "locked" : "not locked", duration.c_str());
 
-  const core::ControllerConfig<2>& cc = c.runtime.controller;
+  const ControllerSettings& cc = c.runtime.controller;
   const WeightCounts n = weight_counts(c);
   p += printf_text("controller: %s, %zu joints; weights M %zu, C %zu, F %zu, G %s\n",
                    cc.method == core::Method::sslbpinn ? "sslbpinn" : "baseline", c.joints.size(), n.M, n.C, n.F,
@@ -63,7 +58,7 @@ std::string format_plan(const FwConfig& c, const std::string& source) {
     const std::string range =
         printf_text("[%s, %s]", format_double(j.position_min).c_str(), format_double(j.position_max).c_str());
     p += printf_text("  %-12s %-8s %-8s %5u %5s %8s %10s %10s %12s %18s %10s\n", j.name.c_str(),
-                     std::string(to_string(j.protocol)).c_str(), c.bus.interface.c_str(), j.motor_id,
+                     std::string(to_string(j.protocol)).c_str(), c.bus.is_sim() ? "sim" : bus_of(c, j).c_str(), j.motor_id,
                      j.sign > 0 ? "+1" : "-1", format_double(j.gear_ratio).c_str(),
                      format_double(j.zero_offset).c_str(), format_double(j.torque_max).c_str(),
                      format_double(j.velocity_max).c_str(), range.c_str(),
@@ -79,7 +74,9 @@ std::string format_plan(const FwConfig& c, const std::string& source) {
   }
 
   if (c.bus.is_sim()) {
-    p += "bus: sim (the in-process plant, no CAN)\n";
+    p += "bus: sim (the in-process plant, no CAN; the joints' bus keys are not used)\n";
+    const sim::ArmModelConfig& m = c.runtime.plant;
+    p += printf_text("plant: %s arm of %d joints\n", std::string(to_string(m.kind)).c_str(), m.joints());
   } else {
     for (const BusLoad& b : bus_loads(c))
       p += printf_text("%s\n", load_line(b, c).c_str());

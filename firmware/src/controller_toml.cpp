@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <span>
 #include <sstream>
 #include <utility>
 #include <vector>
@@ -35,8 +36,75 @@ constexpr ValueRange kViscousRange{0.0, 1e4, false, "N m s/rad"};
 constexpr ValueRange kCoulombRange{0.0, 1e4, false, "N m"};
 constexpr ValueRange kGravityRange{-1e4, 1e4, false, "N m"};
 constexpr ValueRange kAverageWindowRange{0.0, 10.0, true, "s"};
+constexpr ValueRange kLinkMassRange{0.0, 1e4, true, "kg"};
+constexpr ValueRange kLinkLengthRange{0.0, 100.0, true, "m"};
+constexpr ValueRange kLinkInertiaRange{0.0, 1e4, true, "kg m^2"};
+
+constexpr const char* kTwoLinkKeys[] = {"p1", "p2", "p3", "fd1", "fd2", "fs1", "fs2", "g1", "g2"};
+constexpr const char* kPlanarKeys[] = {"links", "mass", "length", "com", "inertia", "viscous", "coulomb"};
+
+// [plant]: the model, then its own keys; a key of the other model is an error that says so.
+void read_plant(const toml::table* t, const std::string& source, sim::ArmModelConfig& out) {
+  TableReader r(t, "plant", source);
+  r.choice("model", out.kind, {{"two-link", sim::ArmModelKind::two_link}, {"planar", sim::ArmModelKind::planar}});
+  const bool planar = out.kind == sim::ArmModelKind::planar;
+  const std::span<const char* const> others = planar ? std::span<const char* const>(kTwoLinkKeys)
+                                                     : std::span<const char* const>(kPlanarKeys);
+  for (const char* k : others)
+    if (r.has(k))
+      throw ConfigError(source, std::string("plant.") + k, node_text(*t->get(k)),
+                        std::string("only with plant.model = ") + (planar ? "\"two-link\"" : "\"planar\"") +
+                            " (plant.model is " + (planar ? "\"planar\"" : "\"two-link\"") + ")");
+  if (!planar) {
+    sim::TwoLinkParameters& p = out.two_link;
+    r.number("p1", p.p1);
+    r.number("p2", p.p2);
+    r.number("p3", p.p3);
+    r.number("fd1", p.fd1);
+    r.number("fd2", p.fd2);
+    r.number("fs1", p.fs1);
+    r.number("fs2", p.fs2);
+    r.number("g1", p.g1);
+    r.number("g2", p.g2);
+    r.reject_unknown();
+    return;
+  }
+  int links = 0;
+  r.integer("links", links, 1, kMaxConfigJoints);
+  if (links == 0)
+    throw ConfigError(source, "plant.links", "missing",
+                      "an integer in [1, " + std::to_string(kMaxConfigJoints) + "] (plant.model = \"planar\")");
+  std::vector<double> lists[6];
+  const char* const names[6] = {"mass", "length", "com", "inertia", "viscous", "coulomb"};
+  for (std::size_t i = 0; i < 6; ++i) {
+    r.number_list(names[i], lists[i], kMaxConfigJoints);
+    const bool optional = i >= 4;  // friction defaults to none
+    if (lists[i].empty() && optional) lists[i].assign(static_cast<std::size_t>(links), 0.0);
+    if (lists[i].size() != static_cast<std::size_t>(links))
+      throw ConfigError(source, std::string("plant.") + names[i],
+                        lists[i].empty() ? std::string("missing") : std::to_string(lists[i].size()) + " values",
+                        "an array of plant.links = " + std::to_string(links) + " numbers, one per link");
+  }
+  r.reject_unknown();
+  out.links.assign(static_cast<std::size_t>(links), sim::PlanarLink{});
+  for (std::size_t j = 0; j < out.links.size(); ++j)
+    out.links[j] = {lists[0][j], lists[1][j], lists[2][j], lists[3][j], lists[4][j], lists[5][j]};
+}
+
+// A per-joint list: empty (the default) or one entry per joint.
+void check_count(const std::vector<double>& v, int joints, const std::string& source, const char* key) {
+  if (v.empty() || v.size() == static_cast<std::size_t>(joints)) return;
+  std::string shown = "[";
+  for (double x : v) shown += (shown.size() > 1 ? ", " : "") + format_double(x);
+  throw ConfigError(source, key, shown + "] (" + std::to_string(v.size()) + " values)",
+                    "an array of " + std::to_string(joints) + " numbers, one per joint");
+}
 
 }  // namespace
+
+std::string_view to_string(sim::ArmModelKind k) noexcept {
+  return k == sim::ArmModelKind::two_link ? "two-link" : "planar";
+}
 
 std::string_view to_string(core::Method m) noexcept {
   return m == core::Method::sslbpinn ? "sslbpinn" : "baseline";
@@ -118,7 +186,7 @@ RuntimeConfig detail::read_config_tables(const toml::table& root, const std::str
 
   RuntimeConfig c = base;
   {
-    core::Gains<2>& g = c.controller.gains;
+    core::ScalarGains& g = c.controller.gains;
     TableReader r(root["gains"].as_table(), "gains", source);
     r.number("alpha", g.alpha);
     r.number("k1", g.k1);
@@ -133,11 +201,11 @@ RuntimeConfig detail::read_config_tables(const toml::table& root, const std::str
     r.number("gamma2", g.gamma2);
     r.number("gamma3", g.gamma3);
     r.number("gamma4", g.gamma4);
-    r.numbers<2>("xi", g.xi);
+    r.number_list("xi", c.controller.xi, kMaxConfigJoints);
     r.reject_unknown();
   }
   {
-    core::ControllerConfig<2>& cc = c.controller;
+    ControllerSettings& cc = c.controller;
     TableReader r(root["projection"].as_table(), "projection", source);
     r.number("theta_bar_M", cc.bound_M.theta_bar);
     r.number("theta_bar_C", cc.bound_C.theta_bar);
@@ -149,7 +217,7 @@ RuntimeConfig detail::read_config_tables(const toml::table& root, const std::str
     r.reject_unknown();
   }
   {
-    core::ControllerConfig<2>& cc = c.controller;
+    ControllerSettings& cc = c.controller;
     TableReader r(root["options"].as_table(), "options", source);
     r.choice("algebraic_loop", cc.algebraic_loop,
              {{"previous_tick", core::AlgebraicLoop::previous_tick},
@@ -169,20 +237,7 @@ RuntimeConfig detail::read_config_tables(const toml::table& root, const std::str
     r.number("sigma_modification", cc.sigma_modification);
     r.reject_unknown();
   }
-  {
-    sim::TwoLinkParameters& p = c.plant;
-    TableReader r(root["plant"].as_table(), "plant", source);
-    r.number("p1", p.p1);
-    r.number("p2", p.p2);
-    r.number("p3", p.p3);
-    r.number("fd1", p.fd1);
-    r.number("fd2", p.fd2);
-    r.number("fs1", p.fs1);
-    r.number("fs2", p.fs2);
-    r.number("g1", p.g1);
-    r.number("g2", p.g2);
-    r.reject_unknown();
-  }
+  read_plant(root["plant"].as_table(), source, c.plant);
   {
     SimulationOptions& s = c.simulation;
     TableReader r(root["simulation"].as_table(), "simulation", source);
@@ -191,8 +246,8 @@ RuntimeConfig detail::read_config_tables(const toml::table& root, const std::str
     r.boolean("noise", s.noise);
     r.number("snr_db", s.snr_db);
     r.integer("plant_substeps", s.plant_substeps, 1, 1000);
-    r.numbers<2>("q0", s.q0);
-    r.numbers<2>("qd0", s.qd0);
+    r.number_list("q0", s.q0, kMaxConfigJoints);
+    r.number_list("qd0", s.qd0, kMaxConfigJoints);
     r.boolean("literal_typo", s.literal_typo);
     r.number("qdd_average_window", s.qdd_average_window);
     r.number("weight_init_bound", s.weight_init_bound);
@@ -209,11 +264,23 @@ RuntimeConfig load_config(const std::filesystem::path& file, const RuntimeConfig
   return parse_config(read_text_file(file), file.string(), base);
 }
 
-void validate(const RuntimeConfig& c, const std::string& source) {
-  if (const core::ConfigIssue issue = core::validate(c.controller))
-    bad(source, issue.field, issue.value, issue.allowed);
-
-  const sim::TwoLinkParameters& p = c.plant;
+void validate_plant(const sim::ArmModelConfig& plant, const std::string& source) {
+  if (plant.kind == sim::ArmModelKind::planar) {
+    for (std::size_t j = 0; j < plant.links.size(); ++j) {
+      const sim::PlanarLink& l = plant.links[j];
+      const auto key = [&](const char* k) { return "plant." + std::string(k) + "[" + std::to_string(j) + "]"; };
+      check_range(kLinkMassRange, l.mass, source, key("mass"));
+      check_range(kLinkLengthRange, l.length, source, key("length"));
+      if (!(l.com >= 0.0 && l.com <= l.length))
+        bad(source, key("com"), l.com, "a number in [0, length = " + format_double(l.length) + "] [m]");
+      // With every inertia positive M(q) is positive definite for every q.
+      check_range(kLinkInertiaRange, l.inertia, source, key("inertia"));
+      check_range(kViscousRange, l.viscous, source, key("viscous"));
+      check_range(kCoulombRange, l.coulomb, source, key("coulomb"));
+    }
+    return;
+  }
+  const sim::TwoLinkParameters& p = plant.two_link;
   check_range(kInertiaRange, p.p1, source, "plant.p1");
   check_range(kInertiaRange, p.p2, source, "plant.p2");
   check_range(kCouplingRange, p.p3, source, "plant.p3");
@@ -227,6 +294,17 @@ void validate(const RuntimeConfig& c, const std::string& source) {
   check_range(kCoulombRange, p.fs2, source, "plant.fs2");
   check_range(kGravityRange, p.g1, source, "plant.g1");
   check_range(kGravityRange, p.g2, source, "plant.g2");
+}
+
+void validate(const RuntimeConfig& c, const std::string& source) { validate(c, source, c.plant.joints()); }
+
+void validate(const RuntimeConfig& c, const std::string& source, int joints) {
+  if (const core::ConfigIssue issue = core::validate(c.controller, c.controller.gains))
+    bad(source, issue.field, issue.value, issue.allowed);
+  check_count(c.controller.xi, joints, source, "gains.xi");
+  for (double xi : c.controller.xi)
+    if (const core::ConfigIssue issue = core::validate_xi(xi)) bad(source, issue.field, issue.value, issue.allowed);
+  validate_plant(c.plant, source);
 
   const SimulationOptions& s = c.simulation;
   check_range(kSimDurationRange, s.duration, source, "simulation.duration");
@@ -237,6 +315,8 @@ void validate(const RuntimeConfig& c, const std::string& source) {
   check_range(kSnrDbRange, s.snr_db, source, "simulation.snr_db");
   if (s.plant_substeps < 1 || s.plant_substeps > 1000)
     bad(source, "simulation.plant_substeps", s.plant_substeps, "an integer in [1, 1000]");
+  check_count(s.q0, joints, source, "simulation.q0");
+  check_count(s.qd0, joints, source, "simulation.qd0");
   for (double v : s.q0) check_range(kAngleRange, v, source, "simulation.q0");
   for (double v : s.qd0) check_range(kAngularVelocityRange, v, source, "simulation.qd0");
   check_range(kAverageWindowRange, s.qdd_average_window, source, "simulation.qdd_average_window");

@@ -19,7 +19,6 @@
 #include "sslbpinn/firmware/output_file.hpp"
 #include "sslbpinn/firmware/rt_setup.hpp"
 #include "sslbpinn/firmware/signal_guard.hpp"
-#include "sslbpinn/firmware/sim_backend.hpp"
 #include "sslbpinn/firmware/telemetry_writer.hpp"
 #include "sslbpinn/hal/socketcan_bus.hpp"
 #include "sslbpinn/hal/stop_frames.hpp"
@@ -27,30 +26,13 @@
 namespace sslbpinn::firmware {
 namespace {
 
-// U(-b, b) from std::mt19937_64(seed) in the order M, C, F, G: sslbpinn-sim's initial weights.
-WeightSet random_weights(std::uint64_t seed, double bound, const WeightCounts& n, bool gravity_net) {
-  std::mt19937_64 rng(seed);
-  const auto draw = [&](std::size_t k) {
-    std::vector<double> v(k);
-    for (double& x : v) x = -bound + 2.0 * bound * (static_cast<double>(rng() >> 11) * 0x1.0p-53);
-    return v;
-  };
-  WeightSet w;
-  w.M = draw(n.M);
-  w.C = draw(n.C);
-  w.F = draw(n.F);
-  w.G = draw(n.G == 0 ? 21 : n.G);  // always drawn, as sslbpinn-sim does, so M, C, F match it
-  if (!gravity_net) w.G.clear();
-  return w;
-}
-
 // The controller's initial weights: read from weights.initial or drawn; either way inside the
 // projection's ball (ConfigError otherwise).
 WeightSet initial_weights(const FwConfig& cfg) {
   const WeightCounts counts = weight_counts(cfg);
   const bool drawn = cfg.weights.initial.empty();
-  WeightSet w = drawn ? random_weights(cfg.weights.seed, cfg.weights.init_bound, counts,
-                                       cfg.runtime.controller.gravity_net)
+  WeightSet w = drawn ? draw_initial_weights(cfg.weights.seed, cfg.weights.init_bound,
+                                             static_cast<int>(cfg.joints.size()), cfg.runtime.controller.gravity_net)
                       : read_weights(cfg.weights.initial, counts);
   check_within_projection(w, cfg.runtime.controller,
                           drawn ? "weights drawn U(-b, b) with weights.init_bound = b = " +
@@ -59,7 +41,7 @@ WeightSet initial_weights(const FwConfig& cfg) {
   return w;
 }
 
-int exit_code(const SafetySupervisor<kFwJoints>& s) {
+int exit_code(const SupervisorStatus& s) {
   if (s.state() == SupervisorState::fault) return kExitFault;
   const StopReason r = s.reason();
   if (r == StopReason::signal || r == StopReason::shutdown) return kExitOk;
@@ -151,9 +133,9 @@ int run_fw(int argc, char** argv) {
 
   hal::MonotonicClock clock;
   std::optional<hal::SocketCanBus> socket_bus;
-  std::unique_ptr<Backend> backend;
+  std::unique_ptr<hal::JointActuators> backend;
   if (cfg.bus.is_sim()) {
-    backend = std::make_unique<SimBackend>(cfg, clock);
+    backend = make_sim_actuators(cfg, clock, cfg.weights.seed);
   } else {
     std::array<canid_t, hal::MotorDriver::kMaxReplyIds> ids{};
     const std::size_t n = hal::MotorDriver::expected_reply_ids(motor_driver_config(cfg), ids);
@@ -172,7 +154,7 @@ int run_fw(int argc, char** argv) {
     backend = std::move(cb).value();
   }
 
-  auto loop = std::make_unique<ControlLoop>(cfg, *backend, clock);
+  std::unique_ptr<ControlLoop> loop = make_control_loop(cfg, *backend, clock);
   try {
     loop->set_weights(initial_weights(cfg));
   } catch (const ConfigError& e) {
@@ -210,12 +192,15 @@ int run_fw(int argc, char** argv) {
   loop->finish_safe_stop();
   writer->stop();
 
-  const SafetySupervisor<kFwJoints>& sup = loop->supervisor();
+  const SupervisorStatus& sup = loop->supervisor();
+  std::string counter_lines;
+  for (const auto& [k, v] : backend->counter_list())
+    counter_lines += std::string(backend->name()) + "." + k + "=" + std::to_string(v) + "\n";
   std::fputs(loop->stop_log().c_str(), stderr);
   std::fputs(stats_text(loop->stats()).c_str(), stderr);
   std::fprintf(stderr, "supervisor: %s (%s)  rms |e| %.5f rad  telemetry dropped %llu\n%s",
                to_string(sup.state()).data(), to_string(sup.reason()).data(), writer->rms_tracking_error(),
-               static_cast<unsigned long long>(loop->ticks().dropped()), backend->summary().c_str());
+               static_cast<unsigned long long>(loop->ticks().dropped()), counter_lines.c_str());
   if (!cfg.telemetry.csv.empty())
     std::fprintf(stderr, "telemetry: %s: %llu rows, %llu missing%s\n", cfg.telemetry.csv.c_str(),
                  static_cast<unsigned long long>(writer->rows_written()),
@@ -246,7 +231,7 @@ int run_fw(int argc, char** argv) {
                                         {"error", writer->csv_error().empty() ? nlohmann::json(nullptr)
                                                                               : nlohmann::json(writer->csv_error())}};
     nlohmann::json& counters = extra["backend"] = {{"name", backend->name()}};
-    for (const auto& [k, v] : backend->counters()) counters[k] = v;
+    for (const auto& [k, v] : backend->counter_list()) counters[k] = v;
     const std::string members = extra.dump();  // {...}: stats_json takes the members
     try {
       write_file_atomically(stats_json_file, stats_json(loop->stats(), to_string(sup.state()), to_string(sup.reason()),

@@ -1,6 +1,7 @@
 // Parses and validates the sslbpinn-fw configuration file (see fw_config.hpp).
 #include "sslbpinn/firmware/fw_config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -18,7 +19,9 @@ using detail::node_text;
 using detail::TableReader;
 
 constexpr const char* kControllerTables[] = {"gains", "projection", "options", "plant", "simulation"};
-constexpr const char* kFwTables[] = {"loop", "bus", "joints", "safety", "telemetry", "weights"};
+constexpr const char* kFwTables[] = {"loop", "bus", "buses", "joints", "safety", "telemetry", "weights"};
+
+bool valid_interface(const std::string& s) { return !s.empty() && s.size() <= 15; }
 
 [[noreturn]] void bad(const std::string& file, const std::string& key, double v, const std::string& allowed) {
   throw ConfigError(file, key, format_double(v), allowed);
@@ -33,6 +36,7 @@ void read_joint(const toml::table* t, std::size_t j, const std::string& source, 
   TableReader r(t, name, source);
   r.text("name", out.name);
   r.choice("protocol", out.protocol, {{"mit", hal::MotorProtocol::mit}, {"odrive", hal::MotorProtocol::odrive}});
+  r.text("bus", out.bus);
   std::int64_t id = out.motor_id;
   r.integer64("motor_id", id, 0, 255);
   out.motor_id = static_cast<std::uint32_t>(id);
@@ -75,7 +79,7 @@ void read_joint(const toml::table* t, std::size_t j, const std::string& source, 
 
 }  // namespace
 
-FwConfig::FwConfig() {
+FwConfig::FwConfig() : joints(2) {
   joints[0].name = "joint1";
   joints[0].motor_id = 1;
   joints[1].name = "joint2";
@@ -98,7 +102,7 @@ FwConfig read_fw_config(std::string_view text, const std::string& source) {
     if (!(ctl || fw) || !shape_ok)
       throw ConfigError(source, std::string(k.str()), node_text(v),
                         "the tables [gains], [projection], [options], [plant], [simulation], [loop], [bus], "
-                        "[safety], [telemetry], [weights] and two [[joints]]");
+                        "[buses.NAME], [safety], [telemetry], [weights] and 1 to 8 [[joints]]");
     if (ctl) controller.insert(k, v);
   }
   if (const toml::table* sim = root["simulation"].as_table()) {
@@ -138,11 +142,33 @@ FwConfig read_fw_config(std::string_view text, const std::string& source) {
     r.number("max_load", b.max_load);
     r.reject_unknown();
   }
+  if (const toml::table* buses = root["buses"].as_table()) {
+    for (auto&& [k, v] : *buses) {
+      ExtraBusConfig& b = c.buses.emplace_back();
+      b.interface = std::string(k.str());
+      b.bitrate = c.bus.bitrate;
+      b.host_id = c.bus.host_id;
+      const std::string name = "buses." + b.interface;
+      if (!v.is_table()) throw ConfigError(source, name, node_text(v), "a table of bitrate and host_id");
+      TableReader r(v.as_table(), name, source);
+      std::int64_t host = b.host_id;
+      r.integer64("host_id", host, 0, 0x7FF);
+      b.host_id = static_cast<std::uint32_t>(host);
+      r.number("bitrate", b.bitrate);
+      r.reject_unknown();
+    }
+  }
   if (const toml::array* joints = root["joints"].as_array()) {
-    if (joints->size() != kFwJoints)
+    if (joints->empty() || joints->size() > kMaxFwJoints)
       throw ConfigError(source, "joints", std::to_string(joints->size()) + " [[joints]] tables",
-                        "exactly " + std::to_string(kFwJoints) + " [[joints]] tables (the controller is two-link)");
-    for (std::size_t j = 0; j < kFwJoints; ++j) read_joint((*joints)[j].as_table(), j, source, c.joints[j]);
+                        "1 to " + std::to_string(kMaxFwJoints) + " [[joints]] tables (one per joint)");
+    // Defaults of an omitted name and id: joint<k> with motor id k, as the built-in two joints.
+    c.joints.assign(joints->size(), JointConfig{});
+    for (std::size_t j = 0; j < joints->size(); ++j) {
+      c.joints[j].name = "joint" + std::to_string(j + 1);
+      c.joints[j].motor_id = static_cast<std::uint32_t>(j + 1);
+      read_joint((*joints)[j].as_table(), j, source, c.joints[j]);
+    }
   }
   {
     SafetyConfig& s = c.safety;
@@ -198,7 +224,17 @@ FwConfig load_fw_config(const std::filesystem::path& file) {
 }
 
 void validate(const FwConfig& c, const std::string& source) {
-  validate(c.runtime, source);
+  if (c.joints.empty() || c.joints.size() > kMaxFwJoints)
+    throw ConfigError(source, "joints", std::to_string(c.joints.size()) + " [[joints]] tables",
+                      "1 to " + std::to_string(kMaxFwJoints) + " [[joints]] tables (one per joint)");
+  const int n = static_cast<int>(c.joints.size());
+  validate(c.runtime, source, n);
+  if (c.bus.is_sim() && c.runtime.plant.joints() != n)
+    throw ConfigError(source, "plant", std::string(to_string(c.runtime.plant.kind)) + " arm of " +
+                                           std::to_string(c.runtime.plant.joints()) + " joints",
+                      "an arm of as many joints as [[joints]] (" + std::to_string(n) +
+                          ") for the in-process plant: plant.model = \"planar\" with plant.links = " + std::to_string(n) +
+                          (n == 2 ? ", or the default two-link arm" : ""));
   const LoopConfig& l = c.loop;
   check_range(kLoopRateRange, l.rate, source, "loop.rate");
   if (l.priority < 0 || l.priority > 99) bad(source, "loop.priority", l.priority, "an integer in [0, 99]");
@@ -208,13 +244,25 @@ void validate(const FwConfig& c, const std::string& source) {
   check_range(kLoopDurationRange, l.duration, source, "loop.duration");
 
   const BusConfig& b = c.bus;
-  if (b.interface.empty() || b.interface.size() > 15)
+  if (!valid_interface(b.interface))
     throw ConfigError(source, "bus.interface", '"' + b.interface + '"',
                       "\"sim\" or a SocketCAN interface name of 1 to 15 characters");
   check_range(kBusBitrateRange, b.bitrate, source, "bus.bitrate");
   check_range(kBusMaxLoadRange, b.max_load, source, "bus.max_load");
+  for (const ExtraBusConfig& eb : c.buses) {
+    const std::string k = "buses." + eb.interface;
+    if (!valid_interface(eb.interface) || eb.interface == "sim")
+      throw ConfigError(source, k, '"' + eb.interface + '"', "a SocketCAN interface name of 1 to 15 characters");
+    if (eb.interface == b.interface)
+      throw ConfigError(source, k, '"' + eb.interface + '"', "a bus other than bus.interface (set it in [bus])");
+    check_range(kBusBitrateRange, eb.bitrate, source, k + ".bitrate");
+    bool used = false;
+    for (const JointConfig& jc : c.joints) used = used || jc.bus == eb.interface;
+    if (!used && !b.is_sim())
+      throw ConfigError(source, k, "a table", "a bus some [[joints]] entry names with bus = \"" + eb.interface + "\"");
+  }
 
-  for (std::size_t j = 0; j < kFwJoints; ++j) {
+  for (std::size_t j = 0; j < c.joints.size(); ++j) {
     const JointConfig& jc = c.joints[j];
     const std::string k = "joints[" + std::to_string(j) + "].";
     const bool name_ok = !jc.name.empty() && jc.name.size() <= kMaxJointNameLength &&
@@ -224,8 +272,13 @@ void validate(const FwConfig& c, const std::string& source) {
       throw ConfigError(source, k + "name", '"' + jc.name + '"',
                         "1 to " + std::to_string(kMaxJointNameLength) +
                             " letters, digits, '_', '-' or '.' (it names the joint in logs and CSV columns)");
-    if (j > 0 && jc.name == c.joints[0].name)
-      throw ConfigError(source, k + "name", '"' + jc.name + '"', "a name no other joint has");
+    for (std::size_t i = 0; i < j; ++i)
+      if (jc.name == c.joints[i].name)
+        throw ConfigError(source, k + "name", '"' + jc.name + '"',
+                          "a name no other joint has (joints[" + std::to_string(i) + "] has it)");
+    if (!jc.bus.empty() && (!valid_interface(jc.bus) || jc.bus == "sim"))
+      throw ConfigError(source, k + "bus", '"' + jc.bus + '"',
+                        "a SocketCAN interface name of 1 to 15 characters (empty: bus.interface)");
     require(jc.sign == 1.0 || jc.sign == -1.0, source, k + "sign", jc.sign, "1 or -1");
     check_range(kGearRatioRange, jc.gear_ratio, source, k + "gear_ratio");
     check_range(kAngleRange, jc.zero_offset, source, k + "zero_offset");
@@ -239,21 +292,29 @@ void validate(const FwConfig& c, const std::string& source) {
     if (const std::string e = hal::validate_mit_limits(jc.limits); !e.empty())
       throw ConfigError(source, k + "ranges", jc.limits_name, e);
   }
-  if (c.joints[1].protocol != c.joints[0].protocol)
-    throw ConfigError(source, "joints[1].protocol", std::string(to_string(c.joints[1].protocol)),
-                      "the protocol of joints[0] (\"" + std::string(to_string(c.joints[0].protocol)) +
-                          "\"): one bus speaks one protocol");
   if (!b.is_sim()) {
-    const std::string e = hal::MotorDriver::validate(motor_driver_config(c));
-    if (!e.empty()) throw ConfigError(source, "joints", "motor ids and mapping", e);
-    check_joint_limits_against_drive(c, source);
     // Before anything moves: a bus that cannot carry a tick's frames in a period delays every reply.
     for (const BusLoad& load : bus_loads(c))
       if (load.load > b.max_load)
         throw ConfigError(source, "load of bus " + load.interface,
                           format_double(std::round(load.load * 1000.0) / 10.0) + " % (" + describe(load, c) + ")",
                           "at most bus.max_load = " + format_double(std::round(b.max_load * 1000.0) / 10.0) +
-                              " %: lower loop.rate, raise bus.bitrate or spread the joints over more buses");
+                              " %: lower loop.rate, raise " +
+                              (load.interface == b.interface ? std::string("bus.bitrate") : "buses." + load.interface + ".bitrate") +
+                              " or spread the joints over more buses");
+    for (std::size_t j = 1; j < c.joints.size(); ++j)
+      if (c.joints[j].protocol != c.joints[0].protocol)
+        throw ConfigError(source, "joints[" + std::to_string(j) + "].protocol",
+                          std::string(to_string(c.joints[j].protocol)),
+                          "the protocol of joints[0] (\"" + std::string(to_string(c.joints[0].protocol)) +
+                              "\"): the CAN backend drives one protocol");
+    const std::vector<ArmBus> buses = arm_buses(c);
+    if (buses.size() > 1)
+      throw ConfigError(source, "joints[" + std::to_string(buses[1].joints.front()) + "].bus",
+                        '"' + buses[1].interface + '"', "bus.interface (\"" + b.interface + "\"): the CAN backend drives one bus");
+    const std::string e = hal::MotorDriver::validate(motor_driver_config(c));
+    if (!e.empty()) throw ConfigError(source, "joints", "motor ids and mapping", e);
+    check_joint_limits_against_drive(c, source);
   }
 
   const SafetyConfig& s = c.safety;
@@ -293,17 +354,47 @@ std::int64_t feedback_max_age_ns(const FwConfig& c) noexcept {
   return std::llround(age * 1e9);
 }
 
-std::vector<BusLoad> bus_loads(const FwConfig& c) {
-  BusLoad l;
-  l.interface = c.bus.interface;
-  for (const JointConfig& j : c.joints) {
-    const hal::DriveTraffic t = hal::drive_traffic(j.protocol, c.loop.rate);
-    ++l.drives;
-    l.frames_per_tick += t.frames_per_tick;
-    l.bits_per_tick += t.bits_per_tick;
+const std::string& bus_of(const FwConfig& c, const JointConfig& j) noexcept {
+  return j.bus.empty() ? c.bus.interface : j.bus;
+}
+
+std::vector<ArmBus> arm_buses(const FwConfig& c) {
+  std::vector<ArmBus> out;
+  if (c.bus.is_sim()) return out;
+  for (std::size_t j = 0; j < c.joints.size(); ++j) {
+    const std::string& name = bus_of(c, c.joints[j]);
+    auto it = std::find_if(out.begin(), out.end(), [&](const ArmBus& b) { return b.interface == name; });
+    if (it == out.end()) {
+      ArmBus b{name, c.bus.bitrate, c.bus.host_id, {}};
+      for (const ExtraBusConfig& eb : c.buses)
+        if (eb.interface == name) {
+          b.bitrate = eb.bitrate;
+          b.host_id = eb.host_id;
+        }
+      out.push_back(std::move(b));
+      it = out.end() - 1;
+    }
+    it->joints.push_back(j);
   }
-  l.load = hal::bus_load(l.bits_per_tick, c.loop.rate, c.bus.bitrate);
-  return {l};
+  return out;
+}
+
+std::vector<BusLoad> bus_loads(const FwConfig& c) {
+  std::vector<BusLoad> loads;
+  for (const ArmBus& b : arm_buses(c)) {
+    BusLoad l;
+    l.interface = b.interface;
+    l.bitrate = b.bitrate;
+    for (std::size_t j : b.joints) {
+      const hal::DriveTraffic t = hal::drive_traffic(c.joints[j].protocol, c.loop.rate);
+      ++l.drives;
+      l.frames_per_tick += t.frames_per_tick;
+      l.bits_per_tick += t.bits_per_tick;
+    }
+    l.load = hal::bus_load(l.bits_per_tick, c.loop.rate, b.bitrate);
+    loads.push_back(std::move(l));
+  }
+  return loads;
 }
 
 std::string describe(const BusLoad& l, const FwConfig& c) {
@@ -311,7 +402,7 @@ std::string describe(const BusLoad& l, const FwConfig& c) {
   std::snprintf(text, sizeof text,
                 "%zu drive%s, %.3g frames (%.0f bits) per tick at %.6g Hz on %.6g kbit/s, worst case",
                 l.drives, l.drives == 1 ? "" : "s", l.frames_per_tick, l.bits_per_tick, c.loop.rate,
-                c.bus.bitrate / 1e3);
+                l.bitrate / 1e3);
   return text;
 }
 
@@ -325,10 +416,10 @@ std::string load_line(const BusLoad& l, const FwConfig& c) {
 hal::MotorDriverConfig motor_driver_config(const FwConfig& c) {
   hal::MotorDriverConfig m;
   m.protocol = c.joints[0].protocol;
-  m.joint_count = kFwJoints;
+  m.joint_count = c.joints.size();
   m.mit_host_id = c.bus.host_id;
   m.max_consecutive_tx_drops = c.bus.max_consecutive_tx_drops;
-  for (std::size_t j = 0; j < kFwJoints; ++j) {
+  for (std::size_t j = 0; j < c.joints.size(); ++j) {
     const JointConfig& jc = c.joints[j];
     hal::JointMapping& jm = m.joints[j];
     jm.motor_id = jc.motor_id;

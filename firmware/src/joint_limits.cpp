@@ -35,7 +35,7 @@ double commandable_torque(const JointConfig& j) noexcept {
 }
 
 void check_joint_limits_against_drive(const FwConfig& c, const std::string& source) {
-  for (std::size_t i = 0; i < kFwJoints; ++i) {
+  for (std::size_t i = 0; i < c.joints.size(); ++i) {
     const JointConfig& j = c.joints[i];
     if (j.protocol != hal::MotorProtocol::mit) continue;
     const std::string key = "joints[" + std::to_string(i) + "].";

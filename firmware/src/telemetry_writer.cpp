@@ -18,8 +18,6 @@
 #include <mutex>
 #include <string_view>
 
-#include "sslbpinn/core/types.hpp"
-#include "sslbpinn/sim_hal/two_link_arm.hpp"
 
 namespace sslbpinn::firmware {
 namespace {
@@ -36,6 +34,12 @@ void block_sigpipe() {
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
 }
 
+double last_e_norm(const TickRecord& r) {
+  double s = 0.0;
+  for (int j = 0; j < r.joints; ++j) s += r.e[static_cast<std::size_t>(j)] * r.e[static_cast<std::size_t>(j)];
+  return std::sqrt(s);
+}
+
 // Ticks k in [a, b) with k % every == 0: the CSV rows of those ticks.
 std::uint64_t rows_in(std::int64_t a, std::int64_t b, std::int64_t every) {
   const auto up = [every](std::int64_t x) { return (x + every - 1) / every; };
@@ -43,15 +47,6 @@ std::uint64_t rows_in(std::int64_t a, std::int64_t b, std::int64_t every) {
 }
 
 }  // namespace
-
-std::vector<std::string> fw_csv_columns(bool gravity_net) {
-  std::vector<std::string> c = {"t",  "q1", "q2", "qd1", "qd2", "q_d1", "q_d2", "e1", "e2",
-                                "r1", "r2", "tau1", "tau2", "theta_M", "theta_C", "theta_F"};
-  if (gravity_net) c.emplace_back("theta_G");
-  for (const char* n : {"e", "tau", "ftilde", "ftilde_avg", "ftilde_des", "M", "C", "F", "Etilde", "skew"})
-    c.emplace_back(n);
-  return c;
-}
 
 // The CSV file and its writer thread. The drain side (row, gap, submit, finish) runs on one
 // thread at a time: the drain thread, then the caller of stop().
@@ -286,13 +281,9 @@ struct TelemetryWriter::Impl {
   ControlLoop* loop;
   std::FILE* log;
   TelemetryOptions opt;
+  CsvLayout layout;
   Csv* csv = nullptr;
-  sim::TwoLinkArm arm;
-  std::size_t window;  // ticks in the trailing qdd average
-  std::deque<core::Vec<2>> qdd_window;
-  core::Vec<2> qdd_sum = core::Vec<2>::Zero();
-  bool have_prev = false;
-  TickRecord prev{}, last{};
+  TickRecord last{};
   std::int64_t next_tick = 0;  // the tick the next record should have
   double e_sum_sq = 0.0;
   std::uint64_t e_count = 0;
@@ -304,8 +295,7 @@ struct TelemetryWriter::Impl {
   std::chrono::steady_clock::time_point last_status = std::chrono::steady_clock::now();
 
   Impl(const FwConfig& c, ControlLoop& l, std::FILE* lg, const TelemetryOptions& o)
-      : cfg(c), loop(&l), log(lg), opt(o), arm(c.runtime.plant),
-        window(static_cast<std::size_t>(std::max(1.0, std::round(c.runtime.simulation.qdd_average_window * c.loop.rate)))) {}
+      : cfg(c), loop(&l), log(lg), opt(o), layout(csv_layout(c)) {}
 
   // Ticks the ring dropped before `tick`: a gap in the CSV.
   void check_gap(std::int64_t tick) {
@@ -317,62 +307,31 @@ struct TelemetryWriter::Impl {
   }
 
   void row(const TickRecord& r) {
-    // qdd by backward difference of the measured qd (the firmware has no plant acceleration).
-    core::Vec<2> qdd = core::Vec<2>::Constant(std::nan(""));
-    if (have_prev && prev.tick + 1 == r.tick && r.dt > 0.0)
-      qdd << (r.qd[0] - prev.qd[0]) / r.dt, (r.qd[1] - prev.qd[1]) / r.dt;
-    if (std::isfinite(qdd(0)) && std::isfinite(qdd(1))) {
-      qdd_window.push_back(qdd);
-      qdd_sum += qdd;
-      if (qdd_window.size() > window) {
-        qdd_sum -= qdd_window.front();
-        qdd_window.pop_front();
-      }
-    }
-    const core::Vec<2> qdd_avg = qdd_window.empty() ? qdd : core::Vec<2>(qdd_sum / static_cast<double>(qdd_window.size()));
-    const core::Vec<2> q(r.q[0], r.q[1]), qd(r.qd[0], r.qd[1]), qdd_d(r.qdd_d[0], r.qdd_d[1]);
-    const core::Mat<2> dM = arm.M(q) - Eigen::Map<const core::Mat<2>>(r.phi_M.data());
-    const core::Mat<2> dC = arm.C(q, qd) - Eigen::Map<const core::Mat<2>>(r.phi_C.data());
-    const core::Vec<2> dF = arm.F(qd) - core::Vec<2>(r.phi_F[0], r.phi_F[1]);
-    core::Vec<2> rest = dC * qd + dF;
-    if (cfg.runtime.controller.gravity_net) rest += arm.G(q) - core::Vec<2>(r.phi_G[0], r.phi_G[1]);
-    const double e = std::hypot(r.e[0], r.e[1]);
     if (r.stepped) {
-      e_sum_sq += e * e;
+      double e2 = 0.0;
+      for (int j = 0; j < r.joints; ++j) e2 += r.e[static_cast<std::size_t>(j)] * r.e[static_cast<std::size_t>(j)];
+      e_sum_sq += e2;
       ++e_count;
     }
     if (csv == nullptr || (r.tick % cfg.telemetry.decimation) != 0) return;
-    char buf[1024];
-    int n = 0;
-    const auto put = [&](double v) { n += std::snprintf(buf + n, sizeof buf - static_cast<std::size_t>(n), "%.9g,", v); };
-    put(r.t);
-    for (const auto* a : {&r.q, &r.qd, &r.q_d, &r.e, &r.r, &r.tau}) {
-      put((*a)[0]);
-      put((*a)[1]);
-    }
-    for (std::size_t i = 0; i < (cfg.runtime.controller.gravity_net ? 4u : 3u); ++i) put(r.theta[i]);
-    put(e);
-    put(std::hypot(r.tau[0], r.tau[1]));
-    put((dM * qdd + rest).norm());
-    put((dM * qdd_avg + rest).norm());
-    put((dM * qdd_d + rest).norm());
-    put(dM.norm());
-    put(dC.norm());
-    put(dF.norm());
-    put(r.etilde);
-    put(r.skew);
-    buf[n - 1] = '\n';
-    csv->row(r.tick, std::string_view(buf, static_cast<std::size_t>(n)));
+    char buf[kMaxCsvRowBytes];
+    const std::size_t n = format_csv_row(r, layout, buf, sizeof buf);
+    csv->row(r.tick, std::string_view(buf, n));
   }
 };
+
+CsvLayout csv_layout(const FwConfig& c) {
+  CsvLayout l;
+  for (const JointConfig& j : c.joints) l.joint_names.push_back(j.name);
+  l.gravity_net = c.runtime.controller.gravity_net;
+  l.truth = c.bus.is_sim();
+  return l;
+}
 
 TelemetryWriter::TelemetryWriter(const FwConfig& config, ControlLoop& loop, std::FILE* log, TelemetryOptions options)
     : impl_(std::make_unique<Impl>(config, loop, log, options)) {
   if (!config.telemetry.csv.empty()) {
-    std::string header;
-    for (const std::string& c : fw_csv_columns(config.runtime.controller.gravity_net))
-      header += (header.empty() ? "" : ",") + c;
-    csv_ = std::make_unique<Csv>(config.telemetry.csv, header + "\n", log, options);
+    csv_ = std::make_unique<Csv>(config.telemetry.csv, csv_header(impl_->layout), log, options);
     impl_->csv = csv_.get();
   }
 }
@@ -427,8 +386,6 @@ bool TelemetryWriter::drain() {
     any = true;
     m.check_gap(r.tick);
     m.row(r);
-    m.prev = r;
-    m.have_prev = true;
     m.last = r;
     ++m.records;
   }
@@ -459,7 +416,7 @@ void TelemetryWriter::status_line() {
                  "status: t %.1f s  rate %.0f Hz  overruns %llu  latency p50 %.0f p99 %.0f max %.0f us  |e| %.4f rad  "
                  "%s  dropped %llu%s\n",
                  m.last.t, rate, static_cast<unsigned long long>(s.overruns.load()), w.p50, w.p99, w.max,
-                 std::hypot(m.last.e[0], m.last.e[1]), to_string(m.last.state).data(),
+                 last_e_norm(m.last), to_string(m.last.state).data(),
                  static_cast<unsigned long long>(m.loop->ticks().dropped()), csv);
 }
 

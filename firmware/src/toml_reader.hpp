@@ -111,27 +111,29 @@ class TableReader {
     fail(key, *n, "one of " + join(allowed));
   }
 
-  // A fixed-length array of numbers.
-  template <std::size_t K, typename Out>
-  void numbers(const char* key, Out& out) {
+  // An array of 1 to max_count numbers (per-joint lists; their count is checked against the
+  // number of joints by validate).
+  void number_list(const char* key, std::vector<double>& out, std::size_t max_count) {
     const toml::node* n = find(key);
     if (n == nullptr) return;
-    const std::string allowed = "an array of " + std::to_string(K) + " numbers";
+    const std::string allowed = "an array of 1 to " + std::to_string(max_count) + " numbers (one per joint)";
     const auto* a = n->as_array();
-    if (a == nullptr || a->size() != K) fail(key, *n, allowed);
-    for (std::size_t i = 0; i < K; ++i) {
-      const toml::node& e = (*a)[i];
-      double v = 0.0;
+    if (a == nullptr || a->empty() || a->size() > max_count) fail(key, *n, allowed);
+    std::vector<double> v;
+    for (const toml::node& e : *a) {
       if (const auto* f = e.as_floating_point()) {
-        v = f->get();
+        v.push_back(f->get());
       } else if (const auto* in = e.as_integer()) {
-        v = static_cast<double>(in->get());
+        v.push_back(static_cast<double>(in->get()));
       } else {
         fail(key, *n, allowed);
       }
-      out[static_cast<decltype(out.size())>(i)] = v;
     }
+    out = std::move(v);
   }
+
+  // Whether the table has the key (without asking for it).
+  [[nodiscard]] bool has(const char* key) const { return t_ != nullptr && t_->get(key) != nullptr; }
 
   // A sub-table (nullptr when absent).
   const toml::table* subtable(const char* key) {

@@ -4,10 +4,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <random>
 #include <sstream>
 
 #include <toml++/toml.h>
 
+#include "sslbpinn/core/controller.hpp"
 #include "sslbpinn/firmware/controller_toml.hpp"
 #include "sslbpinn/firmware/output_file.hpp"
 #include "toml_reader.hpp"
@@ -133,7 +135,7 @@ WeightSet read_weights(const std::filesystem::path& file, const WeightCounts& ex
   return parse_weights(read_text_file(file, kMaxWeightsFileBytes), file.string(), expected);
 }
 
-void check_within_projection(const WeightSet& w, const core::ControllerConfig<2>& controller,
+void check_within_projection(const WeightSet& w, const core::ControllerOptions& controller,
                              const std::string& source) {
   struct Net {
     const char* name;
@@ -166,6 +168,51 @@ void check_within_projection(const WeightSet& w, const core::ControllerConfig<2>
                         "|theta_" + std::string(n.name) + "| <= projection.theta_bar_" + n.name + " = " +
                             format_double(n.bar) + ", the ball the controller's projection keeps the weights in");
   }
+}
+
+namespace {
+// kappa of a network of the controller's shape (core/tanh_net.hpp) for n joints.
+template <int N>
+WeightCounts counts_for(bool gravity_net) noexcept {
+  using Ctl = core::Controller<N>;
+  return {static_cast<std::size_t>(Ctl::NetM::kParams), static_cast<std::size_t>(Ctl::NetC::kParams),
+          static_cast<std::size_t>(Ctl::NetF::kParams),
+          gravity_net ? static_cast<std::size_t>(Ctl::NetG::kParams) : std::size_t{0}};
+}
+}  // namespace
+
+WeightCounts weight_counts(int joints, bool gravity_net) noexcept {
+  switch (joints) {
+    case 1: return counts_for<1>(gravity_net);
+    case 2: return counts_for<2>(gravity_net);
+    case 3: return counts_for<3>(gravity_net);
+    case 4: return counts_for<4>(gravity_net);
+    case 5: return counts_for<5>(gravity_net);
+    case 6: return counts_for<6>(gravity_net);
+    case 7: return counts_for<7>(gravity_net);
+    case 8: return counts_for<8>(gravity_net);
+    default: return {};
+  }
+}
+
+WeightSet draw_initial_weights(std::uint64_t seed, double bound, int joints, bool gravity_net) {
+  std::mt19937_64 rng(seed);
+  const auto draw = [&](std::size_t n) {
+    std::vector<double> v(n);
+    for (double& x : v) {
+      const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;
+      x = -bound + 2.0 * bound * u;
+    }
+    return v;
+  };
+  const WeightCounts n = weight_counts(joints, true);
+  WeightSet w;
+  w.M = draw(n.M);
+  w.C = draw(n.C);
+  w.F = draw(n.F);
+  w.G = draw(n.G);
+  if (!gravity_net) w.G.clear();
+  return w;
 }
 
 }  // namespace sslbpinn::firmware

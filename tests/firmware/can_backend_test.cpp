@@ -55,7 +55,7 @@ TEST(CanBackend, PlantGoesSilentSafeStopWithinFiveTicks) {
   hal::Result<std::unique_ptr<fw::CanBackend>> backend = fw::CanBackend::create(link.host(), cfg);
   ASSERT_TRUE(backend.ok()) << backend.error().message;
   hal::MonotonicClock clock;
-  auto loop = std::make_unique<fw::ControlLoop>(cfg, *backend.value(), clock);
+  auto loop = fw::make_control_loop(cfg, *backend.value(), clock);
   fw::WeightSet w;
   const fw::WeightCounts n = loop->weight_counts();
   w.M.assign(n.M, 0.1);
@@ -68,7 +68,7 @@ TEST(CanBackend, PlantGoesSilentSafeStopWithinFiveTicks) {
   quit = true;
   plant_thread.join();
 
-  const fw::SafetySupervisor<2>& s = loop->supervisor();
+  const fw::SupervisorStatus& s = loop->supervisor();
   // Silent drives cannot confirm the disable either: that is the stop's premise, so the state
   // stays safe-stop and the unconfirmed disable is logged.
   EXPECT_EQ(s.state(), fw::SupervisorState::safe_stop);
@@ -255,7 +255,7 @@ struct LockstepRig {
     hal::Result<std::unique_ptr<fw::CanBackend>> b = fw::CanBackend::create(bus, cfg);
     EXPECT_TRUE(b.ok()) << b.error().message;
     backend = std::move(b).value();
-    loop = std::make_unique<fw::ControlLoop>(cfg, *backend, clock);
+    loop = fw::make_control_loop(cfg, *backend, clock);
     fw::WeightSet w;
     const fw::WeightCounts n = loop->weight_counts();
     w.M.assign(n.M, 0.1);
@@ -280,7 +280,7 @@ struct LockstepRig {
     return nullptr;
   }
   [[nodiscard]] std::uint64_t counter(const std::string& name) const {
-    for (const auto& [k, v] : backend->counters())
+    for (const auto& [k, v] : backend->counter_list())
       if (k == name) return v;
     ADD_FAILURE() << "no backend counter " << name;
     return 0;
@@ -328,7 +328,7 @@ TEST(CanBackendLockstep, MitDriveFaultStopsNamingJointMotorAndCodeThenZeroTorque
   LockstepRig rig(lockstep_config(hal::MotorProtocol::mit, 1.0), pc);
   rig.run();
 
-  const fw::SafetySupervisor<2>& s = rig.loop->supervisor();
+  const fw::SupervisorStatus& s = rig.loop->supervisor();
   EXPECT_EQ(s.state(), fw::SupervisorState::safe_stop);  // the drives confirmed the exit
   EXPECT_EQ(fw::to_string(s.reason()), "drive fault");
   const fw::Transition* stop = rig.stop();
@@ -362,7 +362,7 @@ TEST(CanBackendLockstep, OdriveAxisErrorStopsNamingJointNodeErrorAndStateThenZer
   LockstepRig rig(lockstep_config(hal::MotorProtocol::odrive, 1.0), pc);
   rig.run();
 
-  const fw::SafetySupervisor<2>& s = rig.loop->supervisor();
+  const fw::SupervisorStatus& s = rig.loop->supervisor();
   EXPECT_EQ(s.state(), fw::SupervisorState::safe_stop);
   EXPECT_EQ(fw::to_string(s.reason()), "drive fault");
   const fw::Transition* stop = rig.stop();
@@ -510,10 +510,9 @@ TEST(CanBackend, EveryErrorFrameClassReachesTheBackendCounters) {
   link.host().inject_error_frame(hal::make_error_frame(CAN_ERR_ACK));
   link.host().inject_error_frame(hal::make_error_frame(CAN_ERR_LOSTARB));
   link.host().inject_error_frame(hal::make_tx_timeout_error_frame());
-  fw::BackendFeedback fb;
-  b.value()->read(hal::monotonic_now_ns(), fb);
+  (void)b.value()->read_until(hal::monotonic_now_ns());
   std::map<std::string, std::uint64_t> c;
-  for (const auto& [k, v] : b.value()->counters()) c[k] = v;
+  for (const auto& [k, v] : b.value()->counter_list()) c[k] = v;
   EXPECT_EQ(c.at("bus_error_frames"), 6U);
   EXPECT_EQ(c.at("protocol_errors"), 1U);
   EXPECT_EQ(c.at("bus_errors"), 1U);
@@ -522,5 +521,5 @@ TEST(CanBackend, EveryErrorFrameClassReachesTheBackendCounters) {
   EXPECT_EQ(c.at("lost_arbitration"), 1U);
   EXPECT_EQ(c.at("tx_timeouts"), 1U);
   EXPECT_EQ(c.at("replies"), 0U);  // none of them was data
-  EXPECT_EQ(fb.bus, hal::BusState::error_active);
+  EXPECT_EQ(b.value()->bus_state(), hal::BusState::error_active);
 }

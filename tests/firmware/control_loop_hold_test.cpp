@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "sslbpinn/firmware/control_loop.hpp"
-#include "sslbpinn/firmware/sim_backend.hpp"
+#include "forwarding_actuators.hpp"
 
 namespace fw = sslbpinn::firmware;
 namespace hal = sslbpinn::hal;
@@ -28,35 +28,51 @@ class VirtualClock final : public hal::Clock {
 
 // The in-process plant, with the drives going silent for the reads in [silent_from, silent_to):
 // stale joints, and enable/disable unconfirmed. Every call is logged by read index.
-class ScriptedBackend final : public fw::Backend {
+class ScriptedBackend final : public sslbpinn::testing::ForwardingActuators {
  public:
   ScriptedBackend(const fw::FwConfig& cfg, const hal::Clock& clock, std::int64_t silent_from,
                   std::int64_t silent_to, std::int64_t reenable_at, fw::LoopRequests& rq)
-      : sim_(cfg, clock), silent_from_(silent_from), silent_to_(silent_to), reenable_at_(reenable_at), rq_(&rq) {}
+      : ScriptedBackend(fw::make_sim_actuators(cfg, clock, cfg.weights.seed), silent_from, silent_to, reenable_at,
+                        rq) {}
+  ScriptedBackend(std::unique_ptr<hal::JointActuators> sim, std::int64_t silent_from, std::int64_t silent_to,
+                  std::int64_t reenable_at, fw::LoopRequests& rq)
+      : ForwardingActuators(*sim),
+        sim_(std::move(sim)),
+        silent_from_(silent_from),
+        silent_to_(silent_to),
+        reenable_at_(reenable_at),
+        rq_(&rq) {}
 
   [[nodiscard]] std::string_view name() const noexcept override { return "scripted"; }
   hal::ActuatorStatus enable(std::int64_t d) noexcept override {
     enables.push_back(reads);
-    return silent(reads) ? hal::ActuatorStatus::failure(hal::ActuatorError::no_reply, 0, "silent") : sim_.enable(d);
+    return silent(reads) ? hal::ActuatorStatus::failure(hal::ActuatorError::no_reply, 0, "silent") : sim_->enable(d);
   }
   hal::ActuatorStatus disable(std::int64_t d) noexcept override {
     disables.push_back(reads);
-    return silent(reads) ? hal::ActuatorStatus::failure(hal::ActuatorError::no_reply, 0, "silent") : sim_.disable(d);
+    return silent(reads) ? hal::ActuatorStatus::failure(hal::ActuatorError::no_reply, 0, "silent") : sim_->disable(d);
   }
-  void read(std::int64_t d, fw::BackendFeedback& out) noexcept override {
+  hal::ActuatorStatus read_until(std::int64_t d) noexcept override {
     const std::int64_t tick = reads++;
-    sim_.read(d, out);
-    if (silent(tick)) out.stale_mask = 0b11;
+    (void)sim_->read_until(d);
+    for (std::size_t j = 0; j < joint_count(); ++j) {
+      fb_[j] = sim_->feedback(j);
+      fb_[j].fresh = !silent(tick);
+    }
     if (tick == reenable_at_) rq_->reenable.store(true);  // what SIGUSR1 does
     if (tick == 3000) rq_->stop.store(true);  // a loop that ignores its duration fails, not hangs
+    return silent(tick) ? hal::ActuatorStatus::failure(hal::ActuatorError::no_reply, 0, "silent")
+                        : hal::ActuatorStatus::success();
   }
-  void write(const std::array<double, 2>& tau, double dt) noexcept override {
-    writes.push_back({reads - 1, tau[0]});
-    sim_.write(tau, dt);
+  hal::ActuatorStatus command_torque(std::span<const double> tau) noexcept override {
+    tau0_ = tau[0];
+    return sim_->command_torque(tau);
   }
-  [[nodiscard]] std::vector<std::pair<std::string, std::uint64_t>> counters() const override {
-    return {{"reads", static_cast<std::uint64_t>(reads)}};
+  hal::ActuatorStatus write() noexcept override {
+    writes.push_back({reads - 1, tau0_});
+    return sim_->write();
   }
+  [[nodiscard]] const hal::JointFeedback& feedback(std::size_t j) const noexcept override { return fb_[j]; }
 
   struct Write {
     std::int64_t tick;
@@ -68,7 +84,9 @@ class ScriptedBackend final : public fw::Backend {
 
  private:
   [[nodiscard]] bool silent(std::int64_t tick) const noexcept { return tick >= silent_from_ && tick < silent_to_; }
-  fw::SimBackend sim_;
+  std::unique_ptr<hal::JointActuators> sim_;
+  std::array<hal::JointFeedback, hal::kMaxJoints> fb_{};
+  double tau0_ = 0.0;
   std::int64_t silent_from_, silent_to_, reenable_at_;
   fw::LoopRequests* rq_;
 };
@@ -100,14 +118,15 @@ TEST(ControlLoopHold, StaleStopHoldsWithoutTorqueUntilTheReenableThenRunsToTheEn
   // The drives are silent on ticks 300..339; SIGUSR1 arrives during tick 500.
   VirtualClock clock;
   ScriptedBackend b(cfg, clock, 300, 340, 500, rq);
-  fw::ControlLoop loop(cfg, b, clock);
+  const std::unique_ptr<fw::ControlLoop> owned = fw::make_control_loop(cfg, b, clock);
+  fw::ControlLoop& loop = *owned;
   loop.set_weights(small_weights(loop.weight_counts()));
   ASSERT_TRUE(loop.enable());
   loop.run(rq);
 
   // Stale on ticks 300, 301, 302, 303: the fourth is more than stale_ticks = 3 -> stop at 303,
   // which sends zero torque; the silent drives cannot confirm the disable.
-  const fw::SafetySupervisor<2>& s = loop.supervisor();
+  const fw::SupervisorStatus& s = loop.supervisor();
   EXPECT_EQ(loop.tick_count(), 1000);
   EXPECT_EQ(s.state(), fw::SupervisorState::safe_stop);
   EXPECT_EQ(s.reason(), fw::StopReason::shutdown);
@@ -137,7 +156,8 @@ TEST(ControlLoopHold, AHoldWithoutReenableEndsWithTheDuration) {
   fw::LoopRequests rq;
   VirtualClock clock;
   ScriptedBackend b(cfg, clock, 300, 340, -1, rq);
-  fw::ControlLoop loop(cfg, b, clock);
+  const std::unique_ptr<fw::ControlLoop> owned = fw::make_control_loop(cfg, b, clock);
+  fw::ControlLoop& loop = *owned;
   loop.set_weights(small_weights(loop.weight_counts()));
   ASSERT_TRUE(loop.enable());
   loop.run(rq);
@@ -154,7 +174,8 @@ TEST(ControlLoopHold, AReenableRequestWhileRunningIsDroppedNotRemembered) {
   // SIGUSR1 during tick 100, while running; the drives go silent on ticks 300..339.
   VirtualClock clock;
   ScriptedBackend b(cfg, clock, 300, 340, 100, rq);
-  fw::ControlLoop loop(cfg, b, clock);
+  const std::unique_ptr<fw::ControlLoop> owned = fw::make_control_loop(cfg, b, clock);
+  fw::ControlLoop& loop = *owned;
   loop.set_weights(small_weights(loop.weight_counts()));
   ASSERT_TRUE(loop.enable());
   loop.run(rq);
@@ -173,24 +194,27 @@ TEST(ControlLoopHold, AReenableRequestWhileRunningIsDroppedNotRemembered) {
 
 namespace {
 // The in-process plant whose feedback is `old_ns` old on the reads listed.
-class AgedBackend final : public fw::Backend {
+class AgedBackend final : public sslbpinn::testing::ForwardingActuators {
  public:
   AgedBackend(const fw::FwConfig& cfg, const hal::Clock& clock, std::vector<std::int64_t> aged_reads)
-      : sim_(cfg, clock), clock_(&clock), aged_(std::move(aged_reads)) {}
+      : AgedBackend(fw::make_sim_actuators(cfg, clock, cfg.weights.seed), clock, std::move(aged_reads)) {}
+  AgedBackend(std::unique_ptr<hal::JointActuators> sim, const hal::Clock& clock, std::vector<std::int64_t> aged_reads)
+      : ForwardingActuators(*sim), sim_(std::move(sim)), clock_(&clock), aged_(std::move(aged_reads)) {}
   [[nodiscard]] std::string_view name() const noexcept override { return "aged"; }
-  hal::ActuatorStatus enable(std::int64_t d) noexcept override { return sim_.enable(d); }
-  hal::ActuatorStatus disable(std::int64_t d) noexcept override { return sim_.disable(d); }
-  void read(std::int64_t d, fw::BackendFeedback& out) noexcept override {
-    sim_.read(d, out);
-    if (std::find(aged_.begin(), aged_.end(), reads++) != aged_.end())
-      out.rx_time_ns = {clock_->now_ns() - 5'000'000, clock_->now_ns()};
+  hal::ActuatorStatus read_until(std::int64_t d) noexcept override {
+    const hal::ActuatorStatus st = sim_->read_until(d);
+    fb_ = sim_->feedback(0);
+    if (std::find(aged_.begin(), aged_.end(), reads++) != aged_.end()) fb_.rx_time_ns = clock_->now_ns() - 5'000'000;
+    return st;
   }
-  void write(const std::array<double, 2>& tau, double dt) noexcept override { sim_.write(tau, dt); }
-  [[nodiscard]] std::vector<std::pair<std::string, std::uint64_t>> counters() const override { return {}; }
+  [[nodiscard]] const hal::JointFeedback& feedback(std::size_t j) const noexcept override {
+    return j == 0 ? fb_ : sim_->feedback(j);
+  }
   std::int64_t reads = 0;
 
  private:
-  fw::SimBackend sim_;
+  std::unique_ptr<hal::JointActuators> sim_;
+  hal::JointFeedback fb_{};
   const hal::Clock* clock_;
   std::vector<std::int64_t> aged_;
 };
@@ -203,7 +227,8 @@ TEST(ControlLoopHold, FeedbackOlderThanTheMaxAgeIsStaleButNotTheEnablesConfirmat
   VirtualClock clock;
   // Joint 0's feedback is 5 ms old on the first read (what the enable confirmed) and on read 50.
   AgedBackend b(cfg, clock, {0, 50});
-  fw::ControlLoop loop(cfg, b, clock);
+  const std::unique_ptr<fw::ControlLoop> owned = fw::make_control_loop(cfg, b, clock);
+  fw::ControlLoop& loop = *owned;
   loop.set_weights(small_weights(loop.weight_counts()));
   ASSERT_TRUE(loop.enable());
   loop.run(rq);

@@ -17,7 +17,6 @@
 #include <string>
 #include <new>
 
-#include "sslbpinn/firmware/sim_backend.hpp"
 #include "sslbpinn/firmware/telemetry_writer.hpp"
 #include "sslbpinn/firmware/weights_file.hpp"
 
@@ -67,8 +66,9 @@ struct RunResult {
 RunResult run_sim(double rate, double duration) {
   const fw::FwConfig cfg = sim_config(rate, duration);
   sslbpinn::hal::MonotonicClock clock;
-  fw::SimBackend backend(cfg, clock);
-  auto loop = std::make_unique<fw::ControlLoop>(cfg, backend, clock);
+  const std::unique_ptr<sslbpinn::hal::JointActuators> sim = fw::make_sim_actuators(cfg, clock, cfg.weights.seed);
+  sslbpinn::hal::JointActuators& backend = *sim;
+  auto loop = fw::make_control_loop(cfg, backend, clock);
   loop->set_weights(uniform_weights(loop->weight_counts(), 0.5));
   fw::TelemetryWriter writer(cfg, *loop, nullptr);
   writer.start();
@@ -76,7 +76,7 @@ RunResult run_sim(double rate, double duration) {
   EXPECT_TRUE(loop->enable());
   loop->run(rq);
   writer.stop();
-  const fw::SafetySupervisor<2>& s = loop->supervisor();
+  const fw::SupervisorStatus& s = loop->supervisor();
   return {loop->stats().ticks.load(), loop->stats().skipped_periods.load(), writer.rms_tracking_error(),
           nlohmann::json::parse(fw::stats_json(loop->stats(), fw::to_string(s.state()), fw::to_string(s.reason()))),
           s.reason()};
@@ -125,8 +125,9 @@ class HandClock final : public sslbpinn::hal::Clock {
 TEST(ControlLoop, TickAllocatesNothing) {
   const fw::FwConfig cfg = sim_config(1000.0, 0.0);
   HandClock clock;
-  fw::SimBackend backend(cfg, clock);
-  auto loop = std::make_unique<fw::ControlLoop>(cfg, backend, clock);
+  const std::unique_ptr<sslbpinn::hal::JointActuators> sim = fw::make_sim_actuators(cfg, clock, cfg.weights.seed);
+  sslbpinn::hal::JointActuators& backend = *sim;
+  auto loop = fw::make_control_loop(cfg, backend, clock);
   loop->set_weights(uniform_weights(loop->weight_counts(), 0.5));
   ASSERT_TRUE(loop->enable());
   const long before = g_news.load();
@@ -159,8 +160,9 @@ TEST(ControlLoop, TelemetryThreadDrainsWhileTheLoopTicks) {
   cfg.telemetry.csv = csv.string();
   cfg.telemetry.status = true;
   HandClock clock;
-  fw::SimBackend backend(cfg, clock);
-  auto loop = std::make_unique<fw::ControlLoop>(cfg, backend, clock);
+  const std::unique_ptr<sslbpinn::hal::JointActuators> sim = fw::make_sim_actuators(cfg, clock, cfg.weights.seed);
+  sslbpinn::hal::JointActuators& backend = *sim;
+  auto loop = fw::make_control_loop(cfg, backend, clock);
   loop->set_weights(uniform_weights(loop->weight_counts(), 0.5));
   std::FILE* log = std::tmpfile();
   ASSERT_NE(log, nullptr);
@@ -199,8 +201,9 @@ TEST(ControlLoop, TelemetryThreadDrainsWhileTheLoopTicks) {
 TEST(ControlLoop, WeightsSavedAtShutdownReload) {
   const fw::FwConfig cfg = sim_config(1000.0, 0.0);
   HandClock clock;
-  fw::SimBackend backend(cfg, clock);
-  auto loop = std::make_unique<fw::ControlLoop>(cfg, backend, clock);
+  const std::unique_ptr<sslbpinn::hal::JointActuators> sim = fw::make_sim_actuators(cfg, clock, cfg.weights.seed);
+  sslbpinn::hal::JointActuators& backend = *sim;
+  auto loop = fw::make_control_loop(cfg, backend, clock);
   const fw::WeightSet initial = uniform_weights(loop->weight_counts(), 0.5);
   loop->set_weights(initial);
   ASSERT_TRUE(loop->enable());
@@ -215,7 +218,7 @@ TEST(ControlLoop, WeightsSavedAtShutdownReload) {
   fw::write_weights(file, learned, "test");
   const fw::WeightSet back = fw::read_weights(file, loop->weight_counts());
   std::filesystem::remove(file);
-  auto again = std::make_unique<fw::ControlLoop>(cfg, backend, clock);
+  auto again = fw::make_control_loop(cfg, backend, clock);
   again->set_weights(back);
   const fw::WeightSet reloaded = again->weights();
   EXPECT_EQ(reloaded.M, learned.M);

@@ -54,7 +54,7 @@ TEST(ControllerToml, PaperFileEqualsTheBuiltInDefaults) {
   EXPECT_EQ(g.gamma2, h.gamma2);
   EXPECT_EQ(g.gamma3, h.gamma3);
   EXPECT_EQ(g.gamma4, h.gamma4);
-  EXPECT_EQ(g.xi, h.xi);
+  EXPECT_EQ(firmware::controller_config<2>(c.controller).gains.xi, firmware::controller_config<2>(d.controller).gains.xi);
   EXPECT_EQ(c.controller.bound_M.theta_bar, d.controller.bound_M.theta_bar);
   EXPECT_EQ(c.controller.bound_G.theta_bar, d.controller.bound_G.theta_bar);
   EXPECT_EQ(c.controller.bound_C.margin, d.controller.bound_C.margin);
@@ -70,22 +70,22 @@ TEST(ControllerToml, PaperFileEqualsTheBuiltInDefaults) {
   EXPECT_EQ(c.controller.monitor_loop_gain, d.controller.monitor_loop_gain);
   EXPECT_EQ(c.controller.sigma_modification, d.controller.sigma_modification);
   EXPECT_EQ(c.controller.sigma_modification, 0.0);  // the paper's laws
-  EXPECT_EQ(c.plant.p1, d.plant.p1);
-  EXPECT_EQ(c.plant.p2, d.plant.p2);
-  EXPECT_EQ(c.plant.p3, d.plant.p3);
-  EXPECT_EQ(c.plant.fd1, d.plant.fd1);
-  EXPECT_EQ(c.plant.fd2, d.plant.fd2);
-  EXPECT_EQ(c.plant.fs1, d.plant.fs1);
-  EXPECT_EQ(c.plant.fs2, d.plant.fs2);
-  EXPECT_EQ(c.plant.g1, d.plant.g1);
-  EXPECT_EQ(c.plant.g2, d.plant.g2);
+  EXPECT_EQ(c.plant.two_link.p1, d.plant.two_link.p1);
+  EXPECT_EQ(c.plant.two_link.p2, d.plant.two_link.p2);
+  EXPECT_EQ(c.plant.two_link.p3, d.plant.two_link.p3);
+  EXPECT_EQ(c.plant.two_link.fd1, d.plant.two_link.fd1);
+  EXPECT_EQ(c.plant.two_link.fd2, d.plant.two_link.fd2);
+  EXPECT_EQ(c.plant.two_link.fs1, d.plant.two_link.fs1);
+  EXPECT_EQ(c.plant.two_link.fs2, d.plant.two_link.fs2);
+  EXPECT_EQ(c.plant.two_link.g1, d.plant.two_link.g1);
+  EXPECT_EQ(c.plant.two_link.g2, d.plant.two_link.g2);
   EXPECT_EQ(c.simulation.duration, d.simulation.duration);
   EXPECT_EQ(c.simulation.rate, d.simulation.rate);
   EXPECT_EQ(c.simulation.noise, d.simulation.noise);
   EXPECT_EQ(c.simulation.snr_db, d.simulation.snr_db);
   EXPECT_EQ(c.simulation.plant_substeps, d.simulation.plant_substeps);
-  EXPECT_EQ(c.simulation.q0, d.simulation.q0);
-  EXPECT_EQ(c.simulation.qd0, d.simulation.qd0);
+  EXPECT_EQ(firmware::initial_q<2>(c.simulation), firmware::initial_q<2>(d.simulation));
+  EXPECT_EQ(firmware::initial_qd<2>(c.simulation), firmware::initial_qd<2>(d.simulation));
   EXPECT_EQ(c.simulation.literal_typo, d.simulation.literal_typo);
   EXPECT_EQ(c.simulation.qdd_average_window, d.simulation.qdd_average_window);
   EXPECT_EQ(c.simulation.weight_init_bound, d.simulation.weight_init_bound);
@@ -115,17 +115,17 @@ q0 = [0.1, 0.2]
                                        "ok.toml");
   EXPECT_EQ(c.controller.gains.k1, 20.0);
   EXPECT_EQ(c.controller.gains.alpha, 3.8);
-  EXPECT_EQ(c.controller.gains.xi(0), 0.5);
-  EXPECT_EQ(c.controller.gains.xi(1), 0.25);
+  EXPECT_EQ(c.controller.xi[0], 0.5);
+  EXPECT_EQ(c.controller.xi[1], 0.25);
   EXPECT_EQ(c.controller.bound_C.theta_bar, 12.5);
   EXPECT_EQ(c.controller.bound_M.theta_bar, 50.0);
   EXPECT_EQ(c.controller.bound_F.margin, 0.1);
   EXPECT_EQ(c.controller.algebraic_loop, core::AlgebraicLoop::exact_solve);
   EXPECT_EQ(c.controller.sign, core::SignFunction::smooth);
   EXPECT_TRUE(c.controller.gravity_net);
-  EXPECT_EQ(c.plant.fs1, 0.0);
-  EXPECT_EQ(c.plant.fs2, 2.35);
-  EXPECT_EQ(c.plant.p1, 4.0);
+  EXPECT_EQ(c.plant.two_link.fs1, 0.0);
+  EXPECT_EQ(c.plant.two_link.fs2, 2.35);
+  EXPECT_EQ(c.plant.two_link.p1, 4.0);
   EXPECT_EQ(c.simulation.rate, 500.0);
   EXPECT_EQ(c.simulation.plant_substeps, 4);
   EXPECT_FALSE(c.simulation.noise);
@@ -167,8 +167,9 @@ TEST(ControllerToml, WrongTypeNamesTheExpectedType) {
   expect_contains(error_of("[simulation]\nplant_substeps = 1.5\n"),
                   {"simulation.plant_substeps", "1.5", "an integer in [1, 1000]"});
   expect_contains(error_of("[simulation]\nplant_substeps = 0\n"), {"simulation.plant_substeps", "0", "[1, 1000]"});
-  expect_contains(error_of("[gains]\nxi = [0.4, 0.4, 0.4]\n"), {"gains.xi", "an array of 2 numbers"});
-  expect_contains(error_of("[gains]\nxi = 0.4\n"), {"gains.xi", "0.4", "an array of 2 numbers"});
+  expect_contains(error_of("[gains]\nxi = [0.4, 0.4, 0.4]\n"),
+                  {"gains.xi", "[0.4, 0.4, 0.4] (3 values)", "an array of 2 numbers, one per joint"});
+  expect_contains(error_of("[gains]\nxi = 0.4\n"), {"gains.xi", "0.4", "an array of 1 to 8 numbers (one per joint)"});
   expect_contains(error_of("[gains]\nalpha = [1.0]\n"), {"gains.alpha", "a number"});
 }
 
@@ -282,7 +283,7 @@ TEST(ControllerToml, LongValuesAreShortenedInTheMessage) {
   for (int i = 0; i < 100000; ++i) values += (i ? ", " : "") + std::string("1.5");
   const std::string arr_msg = error_of("[gains]\nxi = [" + values + "]\n");
   EXPECT_LT(arr_msg.size(), 300u);
-  expect_contains(arr_msg, {"gains.xi = [1.5, 1.5", "(100000 values)]", "an array of 2 numbers"});
+  expect_contains(arr_msg, {"gains.xi = [1.5, 1.5", "(100000 values)]", "an array of 1 to 8 numbers"});
   // Short values are whole; a cut never splits a UTF-8 character.
   EXPECT_EQ(firmware::shorten_echo("-0.3"), "-0.3");
   const std::string euro = firmware::shorten_echo(std::string(118, 'a') + "\xE2\x82\xAC" + std::string(100, 'b'));

@@ -17,6 +17,7 @@
 #include "sslbpinn/firmware/control_loop.hpp"
 #include "sslbpinn/hal/mit_codec.hpp"
 #include "sslbpinn/hal/odrive_codec.hpp"
+#include "forwarding_actuators.hpp"
 #include "virtual_time_rig.hpp"
 
 namespace fw = sslbpinn::firmware;
@@ -30,29 +31,22 @@ constexpr std::int64_t kPeriod = 1'000'000;
 constexpr std::int64_t kComputeNs = 50'000;  // from the end of a read to the commands going out
 
 // The loop's backend with a tick counter the taps can read, and the host's sends per tick.
-class CountingBackend final : public fw::Backend {
+class CountingBackend final : public sslbpinn::testing::ForwardingActuators {
  public:
   CountingBackend(fw::CanBackend& inner, rig::RigBus& bus, rig::VirtualClock& clock)
-      : inner_(&inner), bus_(&bus), clock_(&clock) {}
-  [[nodiscard]] std::string_view name() const noexcept override { return inner_->name(); }
-  hal::ActuatorStatus enable(std::int64_t d) noexcept override { return inner_->enable(d); }
-  hal::ActuatorStatus disable(std::int64_t d) noexcept override { return inner_->disable(d); }
-  void read(std::int64_t d, fw::BackendFeedback& out) noexcept override {
+      : ForwardingActuators(inner), inner_(&inner), bus_(&bus), clock_(&clock) {}
+  hal::ActuatorStatus read_until(std::int64_t d) noexcept override {
     ++tick;
     first_send_of_tick.push_back(bus_->sent.size());
     if (on_tick) on_tick(tick);
-    inner_->read(d, out);
+    return inner_->read_until(d);
   }
-  void write(const std::array<double, 2>& tau, double dt) noexcept override {
+  hal::ActuatorStatus write() noexcept override {
     clock_->advance_to(clock_->now_ns() + kComputeNs);
-    inner_->write(tau, dt);
-  }
-  std::string flush_tx_queue() override { return inner_->flush_tx_queue(); }
-  [[nodiscard]] std::vector<std::pair<std::string, std::uint64_t>> counters() const override {
-    return inner_->counters();
+    return inner_->write();
   }
   [[nodiscard]] std::uint64_t counter(const std::string& name) const {
-    for (const auto& [k, v] : inner_->counters())
+    for (const auto& [k, v] : inner_->counter_list())
       if (k == name) return v;
     ADD_FAILURE() << "no counter " << name;
     return 0;
@@ -106,7 +100,7 @@ struct Rig {
     ASSERT_TRUE(b.ok()) << b.error().message;
     can = std::move(b).value();
     backend = std::make_unique<CountingBackend>(*can, bus, clock);
-    loop = std::make_unique<fw::ControlLoop>(cfg, *backend, clock);
+    loop = fw::make_control_loop(cfg, *backend, clock);
     fw::WeightSet w;
     const fw::WeightCounts n = loop->weight_counts();
     w.M.assign(n.M, 0.1);

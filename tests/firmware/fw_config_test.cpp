@@ -49,7 +49,7 @@ TEST(FwConfig, ExampleFilesParse) {
 TEST(FwConfig, ControllerTablesUseTheSimParser) {
   const fw::FwConfig c = fw::parse_fw_config("[gains]\nk1 = 20.0\n[plant]\np1 = 4.0\n", "x.toml");
   EXPECT_EQ(c.runtime.controller.gains.k1, 20.0);
-  EXPECT_EQ(c.runtime.plant.p1, 4.0);
+  EXPECT_EQ(c.runtime.plant.two_link.p1, 4.0);
   const fw::ConfigError e = refused("[gains]\nk1 = -1.0\n");
   EXPECT_EQ(e.key(), "gains.k1");
   EXPECT_EQ(e.value(), "-1");
@@ -64,8 +64,8 @@ TEST(FwConfig, ControllerTablesReachTheSimParserUnchanged) {
   EXPECT_EQ(c.runtime.simulation.q0[0], 1e-300);
   EXPECT_EQ(c.runtime.simulation.q0[1], -0.05);
   EXPECT_EQ(c.runtime.simulation.qd0[1], 0.05);
-  EXPECT_EQ(c.runtime.controller.gains.xi[0], 0.01);
-  EXPECT_EQ(c.runtime.controller.gains.xi[1], 3.0);
+  EXPECT_EQ(c.runtime.controller.xi[0], 0.01);
+  EXPECT_EQ(c.runtime.controller.xi[1], 3.0);
   const fw::ConfigError e = refused("[simulation]\nqd0 = [0.0, nan]\n");
   EXPECT_EQ(e.file(), "bad.toml");
   EXPECT_EQ(e.key(), "simulation.qd0");
@@ -95,14 +95,15 @@ TEST(FwConfig, BadValuesNameKeyValueAndRange) {
       {"[safety]\nenable_timeout = 20.0\n", "safety.enable_timeout", "20", "(0, 10]"},
       {"[telemetry]\ndecimation = 0\n", "telemetry.decimation", "0", "[1, 1000000]"},
       {"[weights]\ninit_bound = -1.0\n", "weights.init_bound", "-1", "a number in [0, 1e6]"},
-      {"[[joints]]\nname = \"a\"\n", "joints", "1 [[joints]] tables", "exactly 2"},
+      {std::string(9, ' ') + "[[joints]]\n[[joints]]\n[[joints]]\n[[joints]]\n[[joints]]\n[[joints]]\n[[joints]]\n[[joints]]\n[[joints]]\n",
+       "joints", "9 [[joints]] tables", "1 to 8 [[joints]] tables"},
+      {"[[joints]]\nname = \"a\"\n", "plant", "two-link arm of 2 joints", "plant.links = 1"},
       {std::string(kTwoJoints) + "torque_max = 0.0\n", "joints[1].torque_max", "0", "a number in (0, 1e6] [N m]"},
       {std::string(kTwoJoints) + "velocity_max = inf\n", "joints[1].velocity_max", "inf", "a number in (0, 10000] [rad/s]"},
       {std::string(kTwoJoints) + "sign = 2.0\n", "joints[1].sign", "2", "1 or -1"},
       {std::string(kTwoJoints) + "gear_ratio = -9.0\n", "joints[1].gear_ratio", "-9", "a number in [0.001, 10000]"},
       {std::string(kTwoJoints) + "position_max = -4.0\n", "joints[1].position_max", "-4", "> position_min"},
       {std::string(kTwoJoints) + "protocol = \"canopen\"\n", "joints[1].protocol", "\"canopen\"", "\"mit\""},
-      {std::string(kTwoJoints) + "protocol = \"odrive\"\n", "joints[1].protocol", "odrive", "joints[0]"},
       {std::string(kTwoJoints) + "limits = \"AK99\"\n", "joints[1].limits", "\"AK99\"", "AK80-9"},
       {"[[joints]]\nname = \"a\"\n[[joints]]\nname = \"a\"\n", "joints[1].name", "\"a\"", "no other joint"},
       {"[[joints]]\nname = \"a\"\n[[joints]]\nname = \"upper arm\"\n", "joints[1].name", "\"upper arm\"",

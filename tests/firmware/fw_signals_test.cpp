@@ -172,7 +172,7 @@ void expect_stopped_by(int sig, int status, const json& stats, const Scratch& di
   EXPECT_GT(ticks, 0);
   const std::string w = read_file(dir / "weights.toml");
   EXPECT_EQ(w.substr(0, w.find('\n')), "# learned by sslbpinn-fw over " + std::to_string(ticks) + " ticks");
-  EXPECT_NO_THROW((void)read_weights(dir / "weights.toml", simapp::weight_counts(false)));
+  EXPECT_NO_THROW((void)read_weights(dir / "weights.toml", sslbpinn::firmware::weight_counts(2, false)));
   if (log_read) {
     EXPECT_NE(log.find("weights saved to " + dir / "weights.toml"), std::string::npos) << log;
   }

@@ -203,7 +203,7 @@ TEST(ProgramUsage, CheckConfigPrintsThePlanOfEveryShippedConfiguration) {
     std::string file, bus_line;
   };
   const Shipped shipped[] = {
-      {cfg_dir + "/fw-sim.toml", "bus: sim (the in-process plant, no CAN)"},
+      {cfg_dir + "/fw-sim.toml", "bus: sim (the in-process plant, no CAN; the joints' bus keys are not used)\nplant: two-link arm of 2 joints"},
       {cfg_dir + "/fw-vcan-mit.toml",
        "bus vcan0: load 50.0 % (limit 80 %): 2 drives, 4 frames (500 bits) per tick at 1000 Hz on 1000 kbit/s, "
        "worst case"},

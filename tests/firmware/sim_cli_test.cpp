@@ -48,7 +48,7 @@ void expect_bitwise_equal(const firmware::WeightSet& a, const firmware::WeightSe
   }
 }
 
-const firmware::WeightCounts kCounts = weight_counts(false);
+const firmware::WeightCounts kCounts = firmware::weight_counts(2, false);
 
 TEST(SimCli, WeightsOutThenInReproducesTheRunBitForBit) {
   TempDir dir;
@@ -59,7 +59,7 @@ TEST(SimCli, WeightsOutThenInReproducesTheRunBitForBit) {
     return a;
   };
   // A: seed 3's own draw. B: the same draw read from a file. Same noise (seed 3): the same run.
-  firmware::write_weights(dir / "w0.toml", initial_weights(3, 1.0, false));
+  firmware::write_weights(dir / "w0.toml", firmware::draw_initial_weights(3, 1.0, 2, false));
   const Cli a = cli(with({"--weights-out", (dir / "a.toml").string(), "--csv", (dir / "a.csv").string(),
                           "--summary-json", (dir / "a.json").string()}));
   ASSERT_EQ(a.code, 0) << a.err;
@@ -100,9 +100,7 @@ TEST(SimCli, SeveralRunsWriteOneFilePerRunAndASummary) {
     for (int s : {0, 2}) {
       const std::string stem = std::string("_") + m + "_seed" + std::to_string(s);
       const std::string csv = read_all(dir / ("t" + stem + ".csv"));
-      std::string header;
-      for (const std::string& c : trace_columns(false)) header += (header.empty() ? "" : ",") + c;
-      EXPECT_EQ(csv.substr(0, csv.find('\n')), header);
+      EXPECT_EQ(csv.substr(0, csv.find('\n') + 1), firmware::csv_header(trace_layout(firmware::RuntimeConfig{})));
       EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 151);  // header + 150 ticks
       EXPECT_NO_THROW((void)firmware::read_weights(dir / ("w" + stem + ".toml"), kCounts));
     }
@@ -204,7 +202,7 @@ TEST(SimCli, BadFlagValuesNameTheFlagValueAndRange) {
 // Initial weights outside the projection's ball are refused, from a file and from the U(-b, b) draw.
 TEST(SimCli, InitialWeightsOutsideTheProjectionBallAreRefused) {
   TempDir dir;
-  firmware::WeightSet w = initial_weights(0, 1.0, false);
+  firmware::WeightSet w = firmware::draw_initial_weights(0, 1.0, 2, false);
   w.F.assign(w.F.size(), 5.0);  // |theta_F| = 5 sqrt(149) = 61.03 > 50
   const std::string file = (dir / "w.toml").string();
   firmware::write_weights(file, w);

@@ -26,7 +26,7 @@ RunResult run(const firmware::RuntimeConfig& c, core::Method m, std::uint64_t se
 }
 
 TEST(Experiment, InitialWeightsAreUniformAndSeeded) {
-  const firmware::WeightSet a = initial_weights(3, 1.0, false), b = initial_weights(3, 1.0, false);
+  const firmware::WeightSet a = firmware::draw_initial_weights(3, 1.0, 2, false), b = firmware::draw_initial_weights(3, 1.0, 2, false);
   EXPECT_EQ(a.M, b.M);
   EXPECT_EQ(a.C, b.C);
   EXPECT_EQ(a.F, b.F);
@@ -34,11 +34,11 @@ TEST(Experiment, InitialWeightsAreUniformAndSeeded) {
   EXPECT_EQ(a.M.size(), 165u);
   EXPECT_EQ(a.C.size(), 179u);
   EXPECT_EQ(a.F.size(), 149u);
-  const firmware::WeightSet g = initial_weights(3, 1.0, true);
+  const firmware::WeightSet g = firmware::draw_initial_weights(3, 1.0, 2, true);
   EXPECT_EQ(g.M, a.M);  // G is drawn last, so M, C, F do not depend on it
   EXPECT_EQ(g.F, a.F);
   EXPECT_EQ(g.G.size(), 149u);
-  EXPECT_NE(initial_weights(4, 1.0, false).M, a.M);
+  EXPECT_NE(firmware::draw_initial_weights(4, 1.0, 2, false).M, a.M);
   double lo = 1.0, hi = -1.0, sum = 0.0;
   std::size_t n = 0;
   for (const auto* v : {&a.M, &a.C, &a.F})
@@ -53,10 +53,10 @@ TEST(Experiment, InitialWeightsAreUniformAndSeeded) {
   EXPECT_LT(lo, -0.95);
   EXPECT_GT(hi, 0.95);
   EXPECT_LT(std::abs(sum / static_cast<double>(n)), 0.1);  // mean of 493 U(-1, 1): sd 0.026
-  const firmware::WeightSet s = initial_weights(3, 0.5, false);
+  const firmware::WeightSet s = firmware::draw_initial_weights(3, 0.5, 2, false);
   EXPECT_DOUBLE_EQ(s.M[0], 0.5 * a.M[0]);
-  EXPECT_NE(noise_seed(0), noise_seed(1));
-  EXPECT_NE(noise_seed(0), 0u);
+  EXPECT_NE(firmware::noise_seed(0), firmware::noise_seed(1));
+  EXPECT_NE(firmware::noise_seed(0), 0u);
 }
 
 TEST(Experiment, TwoSecondsBothMethodsArePlausibleAndDiffer) {
@@ -101,10 +101,10 @@ TEST(Experiment, ReproducibleAndDrivenBySeedAndNoise) {
   RunRequest r;
   r.method = core::Method::sslbpinn;
   r.seed = 1;
-  r.initial = initial_weights(1, 1.0, false);
+  r.initial = firmware::draw_initial_weights(1, 1.0, 2, false);
   EXPECT_EQ(run_experiment(c, r).metrics.rms, a.metrics.rms);
   // Given other weights with the same seed: same noise, different run.
-  r.initial = initial_weights(5, 1.0, false);
+  r.initial = firmware::draw_initial_weights(5, 1.0, 2, false);
   EXPECT_NE(run_experiment(c, r).metrics.rms, a.metrics.rms);
 
   firmware::RuntimeConfig quiet = c;
@@ -113,7 +113,7 @@ TEST(Experiment, ReproducibleAndDrivenBySeedAndNoise) {
   EXPECT_NE(q1.metrics.rms, a.metrics.rms);
   RunRequest rq;
   rq.seed = 1;
-  rq.initial = initial_weights(1, 1.0, false);
+  rq.initial = firmware::draw_initial_weights(1, 1.0, 2, false);
   EXPECT_EQ(run_experiment(quiet, rq).metrics.rms, q1.metrics.rms);
 }
 
@@ -131,19 +131,25 @@ TEST(Experiment, TraceAgreesWithTheMetrics) {
   ASSERT_EQ(r.trace.size(), 1000u);
   EXPECT_EQ(r.trace[0].t, 0.0);
   EXPECT_DOUBLE_EQ(r.trace[999].t, 0.999);
-  EXPECT_EQ(r.trace[0].q[0], 0.4);
-  EXPECT_EQ(r.trace[0].q[1], -0.3);
-  EXPECT_EQ(r.trace[0].Etilde, 0.0);  // Ehat(0) = 0
+  // The true error at t = 0 is q0 - q_d(0) = (0.4, -0.3); the trace's q is the noisy measurement.
+  EXPECT_EQ(r.trace[0].truth[static_cast<std::size_t>(Rms::e)], 0.5);
+  EXPECT_NE(r.trace[0].q[0], 0.4);
+  EXPECT_NEAR(r.trace[0].q[0], 0.4, 0.01);
+  EXPECT_EQ(r.trace[0].etilde, 0.0);  // Ehat(0) = 0
   for (std::size_t i = 0; i < kRmsCount; ++i) {
     double ss = 0.0;
-    for (const TraceRow& row : r.trace) ss += row.norms[i] * row.norms[i];
+    for (const firmware::TickRecord& row : r.trace) ss += row.truth[i] * row.truth[i];
     EXPECT_NEAR(std::sqrt(ss / 1000.0), r.metrics.rms[i], 1e-12 * (1.0 + r.metrics.rms[i])) << kRmsInfo[i].name;
   }
-  for (const TraceRow& row : r.trace) {
-    EXPECT_DOUBLE_EQ(row.norms[static_cast<std::size_t>(Rms::e)], std::hypot(row.e[0], row.e[1]));
-    EXPECT_DOUBLE_EQ(row.norms[static_cast<std::size_t>(Rms::tau)], std::hypot(row.tau[0], row.tau[1]));
-    EXPECT_EQ(row.norms[static_cast<std::size_t>(Rms::Etilde)], std::abs(row.Etilde));
+  // Every tick but the last (which commands the stop's zero torque) sends the controller's torque.
+  for (std::size_t k = 0; k + 1 < r.trace.size(); ++k) {
+    const firmware::TickRecord& row = r.trace[k];
+    EXPECT_TRUE(row.has_truth);
+    EXPECT_EQ(row.e[0], row.q[0] - row.q_d[0]);
+    EXPECT_DOUBLE_EQ(row.truth[static_cast<std::size_t>(Rms::tau)], std::hypot(row.tau[0], row.tau[1]));
+    EXPECT_EQ(row.truth[static_cast<std::size_t>(Rms::Etilde)], std::abs(row.etilde));
   }
+  EXPECT_EQ(r.trace.back().tau[0], 0.0);
 }
 
 TEST(Experiment, AveragingWindowOfOneTickIsTheInstantaneousQdd) {
@@ -166,7 +172,7 @@ TEST(Experiment, PlotRowsAreBlockMeans) {
   EXPECT_DOUBLE_EQ(res.plot[0].t, 0.01);
   EXPECT_DOUBLE_EQ(res.plot[10].t, 0.105);
   double sum = 0.0;
-  for (std::size_t k = 100; k < 105; ++k) sum += res.trace[k].norms[static_cast<std::size_t>(Rms::C)];
+  for (std::size_t k = 100; k < 105; ++k) sum += res.trace[k].truth[static_cast<std::size_t>(Rms::C)];
   EXPECT_NEAR(res.plot[10].norms[static_cast<std::size_t>(Rms::C)], sum / 5.0, 1e-14);
 }
 

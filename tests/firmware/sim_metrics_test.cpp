@@ -6,13 +6,18 @@
 
 #include <gtest/gtest.h>
 
-#include "metrics.hpp"
+#include "report.hpp"
+#include "sslbpinn/firmware/run_metrics.hpp"
+#include "sslbpinn/firmware/tick_csv.hpp"
 #include "report.hpp"
 #include "seeds.hpp"
 
 namespace {
 
 using namespace sslbpinn::simapp;
+using sslbpinn::firmware::RmsAccumulator;
+using sslbpinn::firmware::TrailingMean;
+namespace firmware = sslbpinn::firmware;
 using Seeds = std::vector<std::uint64_t>;
 
 TEST(Seeds, CountRangeAndList) {
@@ -84,8 +89,10 @@ TEST(Metrics, PerEntryIsRmsOverAllEntries) {
   EXPECT_DOUBLE_EQ(m.per_entry(Rms::e), 2.5);
   EXPECT_DOUBLE_EQ(m.per_entry(Rms::M), std::sqrt(4.0 / 2.0) / 2.0);  // sqrt(mean of 4 ones and 4 zeros)
   EXPECT_DOUBLE_EQ(m.per_entry(Rms::Etilde), m[Rms::Etilde]);          // a scalar
-  EXPECT_EQ(info(Rms::C).entries, 4);
-  EXPECT_EQ(info(Rms::F).entries, 2);
+  EXPECT_EQ(entries(Rms::C, 2), 4);
+  EXPECT_EQ(entries(Rms::F, 2), 2);
+  EXPECT_EQ(entries(Rms::C, 7), 49);
+  EXPECT_EQ(entries(Rms::Etilde, 7), 1);
 }
 
 TEST(Metrics, TrailingMeanOverTheWindow) {
@@ -126,15 +133,18 @@ TEST(Report, RunFileNames) {
   EXPECT_FALSE(names_directory("out/w.toml"));
 }
 
-TEST(Report, CsvColumnsUseTheSummaryNames) {
-  const auto c = trace_columns(false);
-  const std::vector<std::string> head = {"t", "q1", "q2", "qd1", "qd2", "q_d1", "q_d2", "e1", "e2", "r1", "r2",
-                                         "tau1", "tau2", "theta_M", "theta_C", "theta_F"};
-  ASSERT_EQ(c.size(), head.size() + kRmsCount);
-  for (std::size_t i = 0; i < head.size(); ++i) EXPECT_EQ(c[i], head[i]);
-  const std::vector<std::string> tail = {"e", "tau", "ftilde", "ftilde_avg", "ftilde_des", "M", "C", "F", "Etilde", "skew"};
-  for (std::size_t i = 0; i < tail.size(); ++i) EXPECT_EQ(c[head.size() + i], tail[i]);
-  EXPECT_EQ(trace_columns(true)[16], "theta_G");
+TEST(Report, CsvColumnsNameTheJointsAndUseTheSummaryNames) {
+  const std::vector<std::string> c = firmware::csv_columns(trace_layout(firmware::RuntimeConfig{}));
+  const std::vector<std::string> want = {
+      "t",       "q_joint1", "q_joint2",   "qd_joint1",  "qd_joint2", "q_d_joint1", "q_d_joint2", "e_joint1",
+      "e_joint2", "r_joint1", "r_joint2",  "tau_joint1", "tau_joint2", "theta_M",   "theta_C",    "theta_F",
+      "e",        "tau",      "e_true",    "ftilde",     "ftilde_avg", "ftilde_des", "M",          "C",
+      "F",        "Etilde",   "skew"};
+  EXPECT_EQ(c, want);
+  firmware::CsvLayout with_g{{"a", "b", "c"}, true, false};
+  const std::vector<std::string> g = firmware::csv_columns(with_g);
+  EXPECT_EQ(g[22], "theta_G");  // after t, 6 x 3 joint columns, theta_M, theta_C, theta_F
+  EXPECT_EQ(g.size(), 1u + 18u + 4u + 2u + 2u);  // no truth columns without the simulated arm
 }
 
 }  // namespace

@@ -22,7 +22,6 @@
 #include <csignal>
 
 #include "process.hpp"
-#include "sslbpinn/firmware/sim_backend.hpp"
 #include "temp_dir.hpp"
 
 namespace fw = sslbpinn::firmware;
@@ -63,12 +62,13 @@ fw::FwConfig rig_config(const std::string& csv) {
 struct Rig {
   fw::FwConfig cfg;
   VirtualClock clock;
-  fw::SimBackend backend;
+  std::unique_ptr<hal::JointActuators> backend;
   std::unique_ptr<fw::ControlLoop> loop;
   std::int64_t deadline = 0;
 
-  explicit Rig(const std::string& csv) : cfg(rig_config(csv)), backend(cfg, clock) {
-    loop = std::make_unique<fw::ControlLoop>(cfg, backend, clock);
+  explicit Rig(const std::string& csv)
+      : cfg(rig_config(csv)), backend(fw::make_sim_actuators(cfg, clock, cfg.weights.seed)) {
+    loop = fw::make_control_loop(cfg, *backend, clock);
     fw::WeightSet w;
     const fw::WeightCounts n = loop->weight_counts();
     w.M.assign(n.M, 0.1);
@@ -176,8 +176,9 @@ TEST(TelemetryWriter, StalledCsvReaderHoldsUpNeitherTheRingNorTransitionsNorStat
   drain.join();
   std::fclose(log);
   const Csv c = parse(text);
-  EXPECT_EQ(c.header, "t,q1,q2,qd1,qd2,q_d1,q_d2,e1,e2,r1,r2,tau1,tau2,theta_M,theta_C,theta_F,e,tau,ftilde,"
-                      "ftilde_avg,ftilde_des,M,C,F,Etilde,skew");
+  EXPECT_EQ(c.header,
+            "t,q_shoulder,q_elbow,qd_shoulder,qd_elbow,q_d_shoulder,q_d_elbow,e_shoulder,e_elbow,r_shoulder,r_elbow,"
+            "tau_shoulder,tau_elbow,theta_M,theta_C,theta_F,e,tau,e_true,ftilde,ftilde_avg,ftilde_des,M,C,F,Etilde,skew");
   ASSERT_EQ(c.rows.size(), 3001u);
   for (std::size_t k = 0; k < c.rows.size(); k += 500) EXPECT_NEAR(c.rows[k][0], static_cast<double>(k) * 1e-3, 1e-9);
   ASSERT_EQ(c.comments.size(), 1u);

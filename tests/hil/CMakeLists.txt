@@ -212,6 +212,7 @@ if(TARGET hil_portable AND TARGET sslbpinn_fw)
   target_include_directories(hil_portable_fw PUBLIC
     $<TARGET_PROPERTY:sslbpinn_fw,INTERFACE_INCLUDE_DIRECTORIES>)
   target_include_directories(hil_portable_fw SYSTEM PRIVATE ${_toml_inc})
+  target_include_directories(hil_portable_fw PRIVATE ${PROJECT_SOURCE_DIR}/firmware/src)
   target_compile_definitions(hil_portable_fw PRIVATE TOML_HEADER_ONLY=1)
   target_link_libraries(hil_portable_fw PUBLIC hil_portable PRIVATE nlohmann_json::nlohmann_json CLI11::CLI11)
   sslbpinn_warnings(hil_portable_fw)

@@ -37,19 +37,23 @@ enum class RegressorNorm {
   frobenius   // = sqrt(n) |v|
 };
 
-template <int N>
-struct Gains {
+// The gains that are one number whatever the number of joints.
+struct ScalarGains {
   double alpha = 3.8;
   double k1 = 15.1, k2 = 0.5, k3 = 0.5, k4 = 0.3;
   double gamma_M = 1.1, gamma_C = 11.5, gamma_F = 9.0, gamma_G = 9.0;  // Gamma_i = gamma_i I
   double gamma1 = 186.1, gamma2 = 1.2, gamma3 = 6.5, gamma4 = 2.7;     // prediction-error filter
-  Vec<N> xi = Vec<N>::Constant(0.4);
 };
 
 template <int N>
-struct ControllerConfig {
+struct Gains : ScalarGains {
+  Vec<N> xi = Vec<N>::Constant(kDefaultXi);
+  static constexpr double kDefaultXi = 0.4;
+};
+
+// Everything of the configuration but the per-joint gains.
+struct ControllerOptions {
   Method method = Method::sslbpinn;
-  Gains<N> gains{};
   ProjectionBound bound_M{}, bound_C{}, bound_F{}, bound_G{};
   AlgebraicLoop algebraic_loop = AlgebraicLoop::previous_tick;
   int fixed_point_iterations = 3;
@@ -73,6 +77,11 @@ struct ControllerConfig {
   double sigma_modification = 0.0;
 };
 
+template <int N>
+struct ControllerConfig : ControllerOptions {
+  Gains<N> gains{};
+};
+
 // The first invalid field found, with its value and what is allowed; field == nullptr if none.
 struct ConfigIssue {
   const char* field = nullptr;
@@ -89,8 +98,8 @@ inline constexpr double kMaxXi = 1e3;          // gains.xi entries (their square
 inline constexpr double kMaxSignEpsilon = 1e3; // options.sign_epsilon
 inline constexpr double kMaxSigma = 1e3;       // options.sigma_modification
 
-template <int N>
-[[nodiscard]] inline ConfigIssue validate(const ControllerConfig<N>& c) noexcept {
+// Everything but the per-joint gains (xi).
+[[nodiscard]] inline ConfigIssue validate(const ControllerOptions& c, const ScalarGains& g) noexcept {
   // Written so that NaN fails every comparison.
   const auto positive = [](const char* f, double v, double max, const char* allowed) -> ConfigIssue {
     if (!(v > 0.0 && v <= max)) return {f, v, allowed};
@@ -101,7 +110,6 @@ template <int N>
     return {};
   };
   const char* const gain = "a number in (0, 1e6]";
-  const Gains<N>& g = c.gains;
   const ConfigIssue checks[] = {
       positive("gains.alpha", g.alpha, kMaxGain, gain), positive("gains.k1", g.k1, kMaxGain, gain),
       nonnegative("gains.k2", g.k2), nonnegative("gains.k3", g.k3), nonnegative("gains.k4", g.k4),
@@ -118,8 +126,6 @@ template <int N>
     return {"options.sigma_modification", c.sigma_modification, "a number in [0, 1e3] (0 = the paper's laws)"};
   for (const ConfigIssue& i : checks)
     if (i) return i;
-  for (int i = 0; i < N; ++i)
-    if (!(g.xi(i) > 0.0 && g.xi(i) <= kMaxXi)) return {"gains.xi", g.xi(i), "numbers in (0, 1e3]"};
   const ProjectionBound* bounds[] = {&c.bound_M, &c.bound_C, &c.bound_F, &c.bound_G};
   for (const ProjectionBound* b : bounds)
     if (!(b->margin > 0.0 && b->margin < 1.0))
@@ -127,6 +133,20 @@ template <int N>
   if (c.fixed_point_iterations < 1 || c.fixed_point_iterations > 100)
     return {"options.fixed_point_iterations", static_cast<double>(c.fixed_point_iterations),
             "an integer in [1, 100]"};
+  return {};
+}
+
+// One entry of gains.xi.
+[[nodiscard]] inline ConfigIssue validate_xi(double xi) noexcept {
+  if (!(xi > 0.0 && xi <= kMaxXi)) return {"gains.xi", xi, "numbers in (0, 1e3]"};
+  return {};
+}
+
+template <int N>
+[[nodiscard]] inline ConfigIssue validate(const ControllerConfig<N>& c) noexcept {
+  if (const ConfigIssue i = validate(static_cast<const ControllerOptions&>(c), c.gains)) return i;
+  for (int i = 0; i < N; ++i)
+    if (const ConfigIssue x = validate_xi(c.gains.xi(i))) return x;
   return {};
 }
 

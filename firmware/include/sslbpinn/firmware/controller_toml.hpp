@@ -1,28 +1,33 @@
 // TOML configuration of the controller, the simulated plant and the simulation run.
 //
-// Tables and keys (every key optional, defaults as in core::ControllerConfig<2>,
+// Tables and keys (every key optional, defaults as in core::ControllerConfig,
 // sim::TwoLinkParameters and SimulationOptions; firmware/config/paper.toml lists them all):
-//   [gains]      alpha k1 k2 k3 k4 gamma_M gamma_C gamma_F gamma_G gamma1 gamma2 gamma3 gamma4 xi
+//   [gains]      alpha k1 k2 k3 k4 gamma_M gamma_C gamma_F gamma_G gamma1 gamma2 gamma3 gamma4
+//                xi (one per joint)
 //   [projection] theta_bar_M theta_bar_C theta_bar_F theta_bar_G margin
 //   [options]    algebraic_loop fixed_point_iterations scalar_terms sign sign_epsilon
 //                regressor_norm gravity_net shadow_prediction_error prediction_error_feedback
-//                monitor_loop_gain
-//   [plant]      p1 p2 p3 fd1 fd2 fs1 fs2 g1 g2
-//   [simulation] duration rate noise snr_db plant_substeps q0 qd0 literal_typo
+//                monitor_loop_gain sigma_modification
+//   [plant]      model = "two-link" (default): p1 p2 p3 fd1 fd2 fs1 fs2 g1 g2
+//                model = "planar": links, and per link (lists of `links` numbers) mass length com
+//                inertia, optional viscous coulomb
+//   [simulation] duration rate noise snr_db plant_substeps q0 qd0 (one per joint) literal_typo
 //                qdd_average_window weight_init_bound
-// Unknown tables and keys, wrong types and out-of-range values throw ConfigError.
+// Unknown tables and keys, wrong types and out-of-range values throw ConfigError. The number of
+// joints N is the plant's (sslbpinn-sim) or that of the [[joints]] (sslbpinn-fw); every per-joint
+// list must have N entries.
 #pragma once
 
-#include <array>
 #include <cstddef>
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "sslbpinn/core/controller_config.hpp"
 #include "sslbpinn/firmware/config_error.hpp"
 #include "sslbpinn/firmware/value_range.hpp"
-#include "sslbpinn/sim_hal/two_link_arm.hpp"
+#include "sslbpinn/sim_hal/arm_model.hpp"
 
 namespace sslbpinn::firmware {
 
@@ -43,18 +48,58 @@ struct SimulationOptions {
   bool noise = true;        // white Gaussian noise on the measured q and qd
   double snr_db = 60.0;     // its signal-to-noise ratio [dB]
   int plant_substeps = 1;   // RK4 steps of the plant per controller tick
-  std::array<double, 2> q0{0.4, -0.3};  // [rad]
-  std::array<double, 2> qd0{0.0, 0.0};  // [rad/s]
+  std::vector<double> q0;   // [rad] one per joint; empty: [0.4, -0.3] for two joints, else zeros
+  std::vector<double> qd0;  // [rad/s] one per joint; empty: zeros
   bool literal_typo = false;            // trajectory envelope 1 - exp(-0.1) as printed
   double qdd_average_window = 0.01;     // [s] trailing window of the averaged-qdd f~ metric
   double weight_init_bound = 1.0;       // initial weights U(-b, b)
 };
 
+// The controller's configuration for any number of joints (controller_config<N> gives the core's).
+struct ControllerSettings : core::ControllerOptions {
+  core::ScalarGains gains{};
+  std::vector<double> xi;  // gains.xi, one per joint; empty: core::Gains<N>::kDefaultXi on every joint
+};
+
 struct RuntimeConfig {
-  core::ControllerConfig<2> controller{};
-  sim::TwoLinkParameters plant{};
+  ControllerSettings controller{};
+  sim::ArmModelConfig plant{};
   SimulationOptions simulation{};
 };
+
+// The maximum number of joints (hal::kMaxJoints).
+inline constexpr int kMaxConfigJoints = 8;
+
+// A per-joint list as a fixed-size vector; `fallback` where the list is empty.
+// Precondition: the list is empty or has N entries (validate checked it).
+template <int N>
+[[nodiscard]] core::Vec<N> joint_values(const std::vector<double>& v, const core::Vec<N>& fallback) {
+  if (v.empty()) return fallback;
+  core::Vec<N> out;
+  for (int i = 0; i < N; ++i) out(i) = v[static_cast<std::size_t>(i)];
+  return out;
+}
+
+template <int N>
+[[nodiscard]] core::ControllerConfig<N> controller_config(const ControllerSettings& s) {
+  core::ControllerConfig<N> c;
+  static_cast<core::ControllerOptions&>(c) = s;
+  static_cast<core::ScalarGains&>(c.gains) = s.gains;
+  c.gains.xi = joint_values<N>(s.xi, core::Vec<N>::Constant(core::Gains<N>::kDefaultXi));
+  return c;
+}
+
+// simulation.q0 and qd0 with their defaults resolved.
+template <int N>
+[[nodiscard]] core::Vec<N> initial_q(const SimulationOptions& s) {
+  core::Vec<N> fallback = core::Vec<N>::Zero();
+  if constexpr (N == 2) fallback << 0.4, -0.3;
+  return joint_values<N>(s.q0, fallback);
+}
+template <int N>
+[[nodiscard]] core::Vec<N> initial_qd(const SimulationOptions& s) {
+  return joint_values<N>(s.qd0, core::Vec<N>::Zero());
+}
 
 // Parses TOML text on top of `base` (keys not given keep base's values) and validates the result.
 // `source` names the text in errors (the file name).
@@ -73,7 +118,13 @@ struct RuntimeConfig {
                                              const RuntimeConfig& base = RuntimeConfig{});
 
 // Throws ConfigError for the first invalid value (core::validate, then plant and simulation).
-void validate(const RuntimeConfig& config, const std::string& source);
+// `joints` is the number of joints the lists must match (sslbpinn-sim: the plant's).
+void validate(const RuntimeConfig& config, const std::string& source, int joints);
+void validate(const RuntimeConfig& config, const std::string& source);  // joints = config.plant.joints()
+// The plant alone (sslbpinn-fw checks it only when the arm is simulated).
+void validate_plant(const sim::ArmModelConfig& plant, const std::string& source);
+
+[[nodiscard]] std::string_view to_string(sim::ArmModelKind k) noexcept;
 
 // The largest configuration file read (the shipped ones are a few KB).
 inline constexpr std::size_t kMaxConfigFileBytes = std::size_t{4} << 20;

@@ -5,9 +5,12 @@
 //   [simulation]  q0 qd0 noise snr_db plant_substeps qdd_average_window literal_typo (the sim
 //                 backend's plant; rate and duration are [loop] rate and --duration here)
 //   [loop]        rate priority cpu read_timeout duration lock_memory dma_latency
-//   [bus]         interface host_id max_consecutive_tx_drops bitrate max_load
-//   [[joints]]    exactly two: name protocol motor_id limits | [joints.ranges] sign gear_ratio
-//                 zero_offset torque_max velocity_max position_min position_max tracking_error_max
+//   [bus]         interface host_id max_consecutive_tx_drops bitrate max_load (the default bus,
+//                 and the defaults of every other)
+//   [buses.NAME]  bitrate host_id: a bus other joints are on, where it differs from [bus]
+//   [[joints]]    1 to 8 (their number is N): name protocol bus motor_id limits | [joints.ranges]
+//                 sign gear_ratio zero_offset torque_max velocity_max position_min position_max
+//                 tracking_error_max
 //   [safety]      stale_ticks feedback_max_age overrun_budget overrun_window stall_periods
 //                 max_dt_periods frozen_ticks frozen_torque jump_margin on_safe_stop
 //                 enable_timeout disable_timeout
@@ -33,7 +36,7 @@
 
 namespace sslbpinn::firmware {
 
-inline constexpr std::size_t kFwJoints = 2;
+inline constexpr std::size_t kMaxFwJoints = hal::kMaxJoints;
 
 // Ranges of the keys --rate and --duration also set, and of the joints' numbers.
 inline constexpr ValueRange kLoopRateRange{1.0, 20000.0, false, "Hz"};
@@ -70,6 +73,7 @@ inline constexpr std::size_t kMaxJointNameLength = 31;
 struct JointConfig {
   std::string name;
   hal::MotorProtocol protocol = hal::MotorProtocol::mit;
+  std::string bus;  // the SocketCAN interface it is on; empty: bus.interface
   std::uint32_t motor_id = 1;
   std::string limits_name = "AK80-9";  // MIT preset; "custom" when [joints.ranges] is given
   hal::MitLimits limits = hal::kAk80_9Limits;
@@ -114,11 +118,27 @@ struct WeightsConfig {
   std::uint64_t seed = 0;
 };
 
+// [buses.NAME]: what differs from [bus] on another bus.
+struct ExtraBusConfig {
+  std::string interface;
+  double bitrate = 1e6;
+  std::uint32_t host_id = 0;
+};
+
+// One bus as the arm uses it, every default resolved.
+struct ArmBus {
+  std::string interface;
+  double bitrate = 1e6;
+  std::uint32_t host_id = 0;
+  std::vector<std::size_t> joints;  // indices into FwConfig::joints, in order
+};
+
 struct FwConfig {
-  RuntimeConfig runtime{};  // controller, plant, simulation (the sim backend's plant)
+  RuntimeConfig runtime{};  // controller, plant, simulation (the in-process plant)
   LoopConfig loop{};
   BusConfig bus{};
-  std::array<JointConfig, kFwJoints> joints{};
+  std::vector<ExtraBusConfig> buses;  // [buses.NAME]
+  std::vector<JointConfig> joints;    // N = joints.size(), 1..8; two by default
   SafetyConfig safety{};
   TelemetryConfig telemetry{};
   WeightsConfig weights{};
@@ -139,9 +159,15 @@ void validate(const FwConfig& c, const std::string& source);
 // safety.feedback_max_age in nanoseconds, its default resolved (one period plus the read timeout).
 [[nodiscard]] std::int64_t feedback_max_age_ns(const FwConfig& c) noexcept;
 
+// The joints' interface: their own bus or bus.interface.
+[[nodiscard]] const std::string& bus_of(const FwConfig& c, const JointConfig& j) noexcept;
+// The CAN buses the joints are on, in the order of their first joint (empty for "sim").
+[[nodiscard]] std::vector<ArmBus> arm_buses(const FwConfig& c);
+
 // The worst-case traffic of one CAN bus at the loop rate (hal/bus_load.hpp, docs/can.md).
 struct BusLoad {
   std::string interface;
+  double bitrate = 1e6;
   std::size_t drives = 0;
   double frames_per_tick = 0.0;
   double bits_per_tick = 0.0;

@@ -92,8 +92,26 @@ struct Transition {
 };
 
 // N joints (1 to hal::kMaxJoints); the definitions are compiled once for each N (safety_supervisor.cpp).
+// What any supervisor says of itself, whatever its number of joints.
+class SupervisorStatus {
+ public:
+  [[nodiscard]] SupervisorState state() const noexcept { return state_; }
+  // Why the last safe-stop happened (kept when a failed disable then makes it a fault).
+  [[nodiscard]] StopReason reason() const noexcept { return reason_; }
+  [[nodiscard]] const Transition& last_transition() const noexcept { return last_; }
+  [[nodiscard]] std::uint64_t transitions() const noexcept { return transitions_; }
+  // True only in running: the loop sends the controller's torque; otherwise zero.
+  [[nodiscard]] bool torque_allowed() const noexcept { return state_ == SupervisorState::running; }
+
+ protected:
+  SupervisorState state_ = SupervisorState::init;
+  StopReason reason_ = StopReason::none;
+  Transition last_{};
+  std::uint64_t transitions_ = 0;
+};
+
 template <std::size_t N>
-class SafetySupervisor {
+class SafetySupervisor : public SupervisorStatus {
   static_assert(N >= 1 && N <= hal::kMaxJoints);
 
  public:
@@ -104,13 +122,6 @@ class SafetySupervisor {
   // An overrun budget beyond kMaxOverrunBudget is taken as kMaxOverrunBudget (the ring's size).
   explicit SafetySupervisor(const Limits& limits) noexcept;
 
-  [[nodiscard]] SupervisorState state() const noexcept { return state_; }
-  // Why the last safe-stop happened (kept when a failed disable then makes it a fault).
-  [[nodiscard]] StopReason reason() const noexcept { return reason_; }
-  [[nodiscard]] const Transition& last_transition() const noexcept { return last_; }
-  [[nodiscard]] std::uint64_t transitions() const noexcept { return transitions_; }
-  // True only in running: the loop sends the controller's torque; otherwise zero.
-  [[nodiscard]] bool torque_allowed() const noexcept { return state_ == SupervisorState::running; }
   [[nodiscard]] const Limits& limits() const noexcept { return limits_; }
 
   // init -> enabling (the loop then enables the drives). False in any other state.
@@ -140,10 +151,6 @@ class SafetySupervisor {
       __attribute__((format(printf, 6, 7)));
 
   Limits limits_;
-  SupervisorState state_ = SupervisorState::init;
-  StopReason reason_ = StopReason::none;
-  Transition last_{};
-  std::uint64_t transitions_ = 0;
   std::array<int, N> stale_run_{};
   // The ticks of the most recent late ticks, oldest first from late_head_ (a sliding window).
   std::array<std::int64_t, kMaxOverrunBudget + 1> late_ticks_{};

@@ -19,11 +19,13 @@
 #include <vector>
 
 #include "sslbpinn/firmware/control_loop.hpp"
+#include "sslbpinn/firmware/tick_csv.hpp"
 
 namespace sslbpinn::firmware {
 
-// Column names of the CSV: those of sslbpinn-sim's --csv.
-[[nodiscard]] std::vector<std::string> fw_csv_columns(bool gravity_net);
+// The CSV's columns for the configuration (tick_csv.hpp): the metrics at the true state only
+// with the in-process simulated arm.
+[[nodiscard]] CsvLayout csv_layout(const FwConfig& config);
 
 struct TelemetryOptions {
   // Formatted rows waiting for the CSV writer (about 20 s at 1 kHz); beyond it rows are dropped.

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <string_view>
@@ -44,7 +45,16 @@ void write_weights(const std::filesystem::path& file, const WeightSet& w, std::s
 // 1e-12 relative for the rounding of the controller's own radial clip (so its saved weights pass).
 // Throws ConfigError naming `source`, the network (weights.M[7] for a non-finite value), the norm
 // and the bound.
-void check_within_projection(const WeightSet& w, const core::ControllerConfig<2>& controller,
+void check_within_projection(const WeightSet& w, const core::ControllerOptions& controller,
                              const std::string& source);
+
+// The counts of the controller for `joints` joints (1..8); G = 0 without gravity_net.
+[[nodiscard]] WeightCounts weight_counts(int joints, bool gravity_net) noexcept;
+
+// Initial weights U(-bound, bound) from std::mt19937_64(seed), drawn in the order M, C, F, G (G
+// always drawn, so M, C, F do not depend on gravity_net; kept only with gravity_net). Each value
+// is -bound + 2 bound u with u = (engine() >> 11) 2^-53, the same on every standard library
+// (std::uniform_real_distribution is not).
+[[nodiscard]] WeightSet draw_initial_weights(std::uint64_t seed, double bound, int joints, bool gravity_net);
 
 }  // namespace sslbpinn::firmware

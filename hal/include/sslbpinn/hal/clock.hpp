@@ -32,6 +32,19 @@ class MonotonicClock final : public Clock {
   void sleep_until(std::int64_t deadline_ns) noexcept override;
 };
 
+// Time that passes only when someone sleeps on it or advances it: a loop on it runs as fast as
+// it computes, with deadlines met exactly (the offline simulation).
+class VirtualClock final : public Clock {
+ public:
+  explicit VirtualClock(std::int64_t start_ns = 0) noexcept : now_(start_ns) {}
+  [[nodiscard]] std::int64_t now_ns() const noexcept override { return now_; }
+  void sleep_until(std::int64_t deadline_ns) noexcept override { advance_to(deadline_ns); }
+  void advance_to(std::int64_t t) noexcept { now_ = t > now_ ? t : now_; }
+
+ private:
+  std::int64_t now_;
+};
+
 [[nodiscard]] std::int64_t monotonic_now_ns() noexcept;
 [[nodiscard]] std::int64_t realtime_now_ns() noexcept;
 // Negative values clamp to zero: a timespec cannot express them and no caller needs them.

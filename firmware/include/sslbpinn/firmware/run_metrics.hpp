@@ -7,7 +7,7 @@
 #include <string_view>
 #include <vector>
 
-namespace sslbpinn::simapp {
+namespace sslbpinn::firmware {
 
 // The quantities whose norm is RMS-averaged over the run.
 enum class Rms : std::size_t {
@@ -26,27 +26,34 @@ inline constexpr std::size_t kRmsCount = 10;
 
 struct RmsInfo {
   std::string_view name;  // the column name in CSV files; "rms_" + name in the summary
-  int entries;            // entries of the underlying vector/matrix (per-entry RMS = RMS / sqrt)
+  int power;              // the underlying value has joints^power entries (per-entry RMS = RMS / sqrt)
   std::string_view unit;
   std::string_view label;  // for tables and plots
 };
 inline constexpr std::array<RmsInfo, kRmsCount> kRmsInfo{{
-    {"e", 2, "rad", "tracking |e|"},
-    {"tau", 2, "N m", "effort |tau|"},
-    {"ftilde", 2, "N m", "|f~| (plant qdd)"},
-    {"ftilde_avg", 2, "N m", "|f~| (qdd 10 ms avg)"},
-    {"ftilde_des", 2, "N m", "|f~| (qdd_d)"},
-    {"M", 4, "kg m^2", "|M - Phi_M|_F"},
-    {"C", 4, "kg m^2/s", "|C - Phi_C|_F"},
-    {"F", 2, "N m", "|F - Phi_F|"},
-    {"Etilde", 1, "kg m^2/s", "|Etilde|"},
-    {"skew", 1, "kg m^2/s", "|skew residual|"},
+    {"e", 1, "rad", "tracking |e|"},
+    {"tau", 1, "N m", "effort |tau|"},
+    {"ftilde", 1, "N m", "|f~| (plant qdd)"},
+    {"ftilde_avg", 1, "N m", "|f~| (qdd 10 ms avg)"},
+    {"ftilde_des", 1, "N m", "|f~| (qdd_d)"},
+    {"M", 2, "kg m^2", "|M - Phi_M|_F"},
+    {"C", 2, "kg m^2/s", "|C - Phi_C|_F"},
+    {"F", 1, "N m", "|F - Phi_F|"},
+    {"Etilde", 0, "kg m^2/s", "|Etilde|"},
+    {"skew", 0, "kg m^2/s", "|skew residual|"},
 }};
 [[nodiscard]] constexpr const RmsInfo& info(Rms r) noexcept { return kRmsInfo[static_cast<std::size_t>(r)]; }
+// Entries of the value behind r for an arm of `joints` joints.
+[[nodiscard]] constexpr int entries(Rms r, int joints) noexcept {
+  int n = 1;
+  for (int i = 0; i < info(r).power; ++i) n *= joints;
+  return n;
+}
 
 using RmsValues = std::array<double, kRmsCount>;
 
 struct Metrics {
+  int joints = 2;
   RmsValues rms{};               // RMS of the norm over the run
   long ticks = 0;
   long projection_hits = 0;      // ticks x networks on which the projection operator was active
@@ -94,4 +101,4 @@ struct Stats {
 // (baseline - sslbpinn) / baseline * 100: positive when SS-LbPINN has the smaller value.
 [[nodiscard]] double improvement_percent(double baseline, double sslbpinn) noexcept;
 
-}  // namespace sslbpinn::simapp
+}  // namespace sslbpinn::firmware

@@ -1,14 +1,14 @@
 // RMS accumulation, the trailing-window mean of qdd and the across-seed statistics.
-#include "metrics.hpp"
+#include "sslbpinn/firmware/run_metrics.hpp"
 
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
-namespace sslbpinn::simapp {
+namespace sslbpinn::firmware {
 
 double Metrics::per_entry(Rms r) const noexcept {
-  return (*this)[r] / std::sqrt(static_cast<double>(info(r).entries));
+  return (*this)[r] / std::sqrt(static_cast<double>(entries(r, joints)));
 }
 
 void RmsAccumulator::add(const RmsValues& norms) noexcept {
@@ -77,4 +77,4 @@ double improvement_percent(double baseline, double sslbpinn) noexcept {
   return (baseline - sslbpinn) / baseline * 100.0;
 }
 
-}  // namespace sslbpinn::simapp
+}  // namespace sslbpinn::firmware
