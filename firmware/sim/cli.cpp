@@ -85,7 +85,8 @@ void claim_run_outputs(const std::string& base, const char* flag, const char* ex
 }  // namespace
 
 int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
-  CLI::App app{"sslbpinn-sim: the SS-LbPINN paper's two-link simulation and its metrics (docs/math.md, section 6).\n"
+  CLI::App app{"sslbpinn-sim: the SS-LbPINN paper's two-link simulation (or a planar arm of 1 to 8 links: [plant] model = "
+      "\"planar\", firmware/config/three-link.toml) and its metrics (docs/math.md, section 6).\n"
                "Runs SS-LbPINN and the baseline closed loop for each seed, prints the paper's table beside\n"
                "ours (mean +- sd over seeds) and writes the optional outputs.",
                "sslbpinn-sim"};

@@ -325,7 +325,10 @@ void print_table(std::ostream& out, const Summary& s) {
   const bool pe = s.per_entry_table;
   const auto ss = runs_of(s, core::Method::sslbpinn), bl = runs_of(s, core::Method::baseline);
   const bool both = !ss.empty() && !bl.empty();
-  out << "SS-LbPINN two-link simulation: " << s.seeds.size() << " seed(s) " << format_seeds(s.seeds) << ", "
+  const std::string arm = s.config.plant.kind == sim::ArmModelKind::two_link
+                              ? std::string("two-link")
+                              : "planar " + std::to_string(s.config.plant.joints()) + "-link";
+  out << "SS-LbPINN " << arm << " simulation: " << s.seeds.size() << " seed(s) " << format_seeds(s.seeds) << ", "
       << so.duration << " s at " << so.rate << " Hz, RK4 x" << so.plant_substeps << ", "
       << (so.noise ? fmt(6, so.snr_db) + " dB SNR noise" : std::string("no noise")) << ", plant "
       << (s.preset == "paper-levels" ? "without Coulomb friction (paper-levels)" : "as stated (model)")

@@ -6,6 +6,7 @@ sslbpinn_add_test(process_lock_test SOURCES process_lock_test.cpp LIBS sslbpinn_
 sslbpinn_add_test(sim_metrics_test SOURCES sim_metrics_test.cpp LIBS sslbpinn_simapp)
 sslbpinn_add_test(sim_experiment_test SOURCES sim_experiment_test.cpp LIBS sslbpinn_simapp)
 sslbpinn_add_test(sim_cli_test SOURCES sim_cli_test.cpp LIBS sslbpinn_simapp LABELS unit threads)  # the runs' thread pool
+target_compile_definitions(sim_cli_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 target_compile_definitions(controller_toml_test PRIVATE
   SSLBPINN_PAPER_TOML="${PROJECT_SOURCE_DIR}/firmware/config/paper.toml")
 sslbpinn_add_test(fw_config_test SOURCES fw_config_test.cpp LIBS sslbpinn_fw)

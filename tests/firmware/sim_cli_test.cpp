@@ -330,3 +330,29 @@ TEST(SimCli, FullDiskKeepsThePreviousSummary) {
 }
 
 }  // namespace
+
+namespace {
+// The shipped three-link configuration: the same program on a planar arm of three joints, its
+// per-joint settings in the summary, the CSV named per joint.
+TEST(SimCli, ThreeLinkConfigurationRunsThePlanarArm) {
+  TempDir dir;
+  const std::filesystem::path config = std::filesystem::path(SSLBPINN_FW_CONFIG_DIR) / "three-link.toml";
+  const std::vector<std::string> args = {"--config", config.string(), "--seeds", "1", "--duration", "0.5",
+                                         "--method", "sslbpinn", "--quiet", "--summary-json",
+                                         (dir / "s.json").string(), "--csv", (dir / "t.csv").string()};
+  const Cli r = cli(args);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("SS-LbPINN planar 3-link simulation"), std::string::npos) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(read_all(dir / "s.json"));
+  EXPECT_EQ(j["settings"]["plant"]["model"], "planar");
+  EXPECT_EQ(j["settings"]["plant"]["links"].size(), 3u);
+  EXPECT_EQ(j["settings"]["gains"]["xi"].size(), 3u);
+  EXPECT_EQ(j["settings"]["simulation"]["q0"][2], 0.2);
+  const double e = j["sslbpinn"]["runs"][0]["rms_e"];
+  EXPECT_GT(e, 0.01);
+  EXPECT_LT(e, 0.3);
+  const std::string csv = read_all(dir / "t.csv");
+  EXPECT_EQ(csv.rfind("t,q_joint1,q_joint2,q_joint3,qd_joint1", 0), 0u);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 501);  // header + 500 ticks
+}
+}  // namespace
