@@ -1,8 +1,6 @@
 // The one loop for other joint counts than the paper's two: 1, 3 and 7 joints of a planar arm on
 // the in-process plant, on a virtual clock. The closed loop tracks, a tick allocates nothing, and
 // the supervisor's per-joint limits stop on the joint that crossed them, by its name.
-// The replaced operator new/delete below are a malloc/free pair; GCC cannot see that through inlining.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 
 #include <gtest/gtest.h>
 
@@ -14,24 +12,14 @@
 #include <vector>
 
 #include "sslbpinn/firmware/control_loop.hpp"
+#include "counting_new.hpp"
 #include "sslbpinn/hal/clock.hpp"
 
 namespace fw = sslbpinn::firmware;
 namespace hal = sslbpinn::hal;
 namespace sim = sslbpinn::sim;
 
-namespace {
-std::atomic<long> g_news{0};
-}  // namespace
-
-// Counting global operator new: the real-time tick must never get here.
-void* operator new(std::size_t n) {
-  g_news.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+using sslbpinn::testing::g_news;
 
 namespace {
 

@@ -1,8 +1,7 @@
 // The control loop over the sim backend: real-time runs at 1 and 10 kHz, no allocation per tick, weights saved and reloaded.
-// The replaced operator new/delete below are a malloc/free pair; GCC cannot see that through inlining.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 
 #include "sslbpinn/firmware/control_loop.hpp"
+#include "counting_new.hpp"
 
 #include <gtest/gtest.h>
 
@@ -22,18 +21,7 @@
 
 namespace fw = sslbpinn::firmware;
 
-namespace {
-std::atomic<long> g_news{0};
-}  // namespace
-
-// Counting global operator new: the real-time tick must never get here.
-void* operator new(std::size_t n) {
-  g_news.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+using sslbpinn::testing::g_news;
 
 namespace {
 

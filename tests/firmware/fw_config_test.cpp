@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include <string>
 #include <vector>
 
@@ -332,4 +334,46 @@ TEST(FwConfig, ABusLoadAboveMaxLoadIsRefusedWithTheLoadAndTheFramesPerTick) {
   const fw::FwConfig od = fw::parse_fw_config(odrive, "od.toml");
   EXPECT_NEAR(fw::bus_loads(od)[0].load, 0.4627, 1e-12);
   EXPECT_EQ(fw::describe(fw::bus_loads(od)[0], od), "2 drives, 4.02 frames (463 bits) per tick at 1000 Hz on 1000 kbit/s, worst case");
+}
+
+namespace {
+// Seven MIT joints at 1 kHz; `bus_of(j)` puts joint j on a bus ("" = [bus] interface).
+std::string seven_mit(const std::function<std::string(int)>& bus_of) {
+  std::string t = "[bus]\ninterface = \"can0\"\n[buses.can1]\nbitrate = 1e6\n[buses.can2]\nbitrate = 1e6\n";
+  for (int j = 0; j < 7; ++j) {
+    t += "[[joints]]\nname = \"j" + std::to_string(j) + "\"\nmotor_id = " + std::to_string(j + 1) +
+         "\ntorque_max = 17.0\nvelocity_max = 40.0\n";
+    if (!bus_of(j).empty()) t += "bus = \"" + bus_of(j) + "\"\n";
+  }
+  return t;
+}
+}  // namespace
+
+// 7 MIT drives: 1750 bits a tick on one 1 Mbit/s bus at 1 kHz is 175 %, refused before anything
+// moves; 3 + 2 + 2 over three buses is 75 %, 50 % and 50 %, each under the limit.
+TEST(FwConfig, SevenMitJointsOverloadOneBusAndFitOnThree) {
+  std::string one = seven_mit([](int) { return std::string(); });
+  one.replace(one.find("[buses.can1]"), one.find("[[joints]]") - one.find("[buses.can1]"), "");
+  const fw::ConfigError e = refused(one);
+  EXPECT_EQ(e.key(), "load of bus can0");
+  EXPECT_EQ(e.value(), "175 % (7 drives, 14 frames (1750 bits) per tick at 1000 Hz on 1000 kbit/s, worst case)");
+
+  const std::string three = seven_mit([](int j) { return j < 3 ? std::string() : j < 5 ? "can1" : "can2"; });
+  const fw::FwConfig c = fw::read_fw_config(three, "three.toml");
+  const std::vector<fw::BusLoad> loads = fw::bus_loads(c);
+  ASSERT_EQ(loads.size(), 3u);
+  EXPECT_EQ(loads[0].interface, "can0");
+  EXPECT_DOUBLE_EQ(loads[0].load, 0.75);
+  EXPECT_EQ(loads[1].interface, "can1");
+  EXPECT_EQ(loads[1].drives, 2u);
+  EXPECT_DOUBLE_EQ(loads[1].load, 0.5);
+  EXPECT_DOUBLE_EQ(loads[2].load, 0.5);
+  const std::vector<fw::ArmBus> buses = fw::arm_buses(c);
+  EXPECT_EQ(buses[2].joints, (std::vector<std::size_t>{5, 6}));
+  // The load passes; this version's CAN side then refuses the second bus, naming its first joint.
+  const fw::ConfigError more = refused(three);
+  EXPECT_EQ(more.key(), "joints[3].bus");
+  // A [buses.X] no joint is on is a mistake, not a default.
+  const fw::ConfigError unused = refused(seven_mit([](int j) { return j < 4 ? std::string() : "can1"; }));
+  EXPECT_EQ(unused.key(), "buses.can2");
 }
