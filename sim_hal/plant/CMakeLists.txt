@@ -1,5 +1,5 @@
 # sim_hal/plant: sslbpinn-plant, the simulated arm on a CAN interface (CanPlant + SocketCAN).
-add_library(sslbpinn_can_plant STATIC can_plant.cpp)
+add_library(sslbpinn_can_plant STATIC can_plant.cpp arm_simulation.cpp)
 add_library(sslbpinn::can_plant ALIAS sslbpinn_can_plant)
 target_include_directories(sslbpinn_can_plant PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)

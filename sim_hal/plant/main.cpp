@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <atomic>
 #include <charconv>
+#include <cinttypes>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -156,9 +157,16 @@ int main(int argc, char** argv) {
 
   sslbpinn::sim::CanPlantConfig cfg;
   cfg.protocol = protocol == "odrive" ? sslbpinn::hal::MotorProtocol::odrive : sslbpinn::hal::MotorProtocol::mit;
-  cfg.motor_ids = {motor_ids[0], motor_ids[1]};
-  cfg.q0 = sslbpinn::core::Vec<2>(q0[0], q0[1]);
-  cfg.host_id = host_id;
+  if (motor_ids[0] == motor_ids[1]) {
+    std::fprintf(stderr, "sslbpinn-plant: motor ids %" PRIu32 ",%" PRIu32 ": the two joints need different ids\n",
+                 motor_ids[0], motor_ids[1]);
+    return 2;
+  }
+  for (std::size_t j = 0; j < 2; ++j) {
+    cfg.joints[j].motor_id = motor_ids[j];
+    cfg.joints[j].q0 = q0[j];
+  }
+  cfg.host_ids[0] = static_cast<canid_t>(host_id);
   cfg.limits = limits_name == "ak70-10" ? sslbpinn::hal::kAk70_10Limits : sslbpinn::hal::kAk80_9Limits;
   if (*o_t_max) {
     cfg.limits.t_min = -t_max;
@@ -186,8 +194,9 @@ int main(int argc, char** argv) {
   // Receive only what the host sends to these drives.
   std::vector<canid_t> expected;
   namespace od = sslbpinn::hal::odrive;
-  for (const std::uint32_t id : cfg.motor_ids) {
-    if (cfg.protocol == sslbpinn::hal::MotorProtocol::mit) {
+  for (std::size_t j = 0; j < cfg.joint_count; ++j) {
+    const std::uint32_t id = cfg.joints[j].motor_id;
+    if (cfg.protocol_of(j) == sslbpinn::hal::MotorProtocol::mit) {
       expected.push_back(id);
     } else {
       for (const std::uint32_t cmd : {od::kEstop, od::kSetAxisState, od::kSetControllerMode, od::kSetInputTorque,

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <thread>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -38,6 +39,8 @@ sim::CanPlantConfig plant_config(MotorProtocol p, bool lockstep) {
   c.limits = wide_limits();
   return c;
 }
+
+core::Vec<2> vec2(std::span<const double> v) { return {v[0], v[1]}; }
 
 hal::MotorDriverConfig driver_config(MotorProtocol p) {
   hal::MotorDriverConfig c;
@@ -88,14 +91,14 @@ struct Rig {
 TEST(CanPlant, ValidateNamesTheBadField) {
   sim::CanPlantConfig c;
   EXPECT_TRUE(sim::validate(c).empty());
-  c.motor_ids = {1, 1};
-  EXPECT_NE(sim::validate(c).find("different"), std::string::npos);
+  c.joints[1].motor_id = 1;
+  EXPECT_EQ(sim::validate(c), "motor id 1 of joints 0 and 1 on bus 0: allowed once per bus");
   c = {};
   c.rate_hz = 0.0;
   EXPECT_NE(sim::validate(c).find("rate"), std::string::npos);
   c = {};
-  c.motor_ids = {0, 2};
-  EXPECT_NE(sim::validate(c).find("motor id 0"), std::string::npos);
+  c.joints[0].motor_id = 0;
+  EXPECT_EQ(sim::validate(c), "motor id 0 of joint 0: allowed 1..255 and != host id 0");
   c = {};
   c.drive_fault_at_s = 0.5;
   c.drive_fault_code = 5;
@@ -124,11 +127,12 @@ TEST(CanPlant, ValidateRefusesValuesOutsideTheirRange) {
   c.error_frame_at_s = 1e308;
   EXPECT_EQ(sim::validate(c), "error-frame-at 1e+308 s: allowed [-1e7, 1e7] s (negative = never)");
   c = {};
-  c.q0 = sslbpinn::core::Vec<2>(0.0, 1e308);
+  c.joints[1].q0 = 1e308;
   EXPECT_EQ(sim::validate(c), "q0 1e+308 rad of joint 1: allowed [-1e4, 1e4] rad");
   c = {};
-  c.motor_ids = {3, 3};
-  EXPECT_EQ(sim::validate(c), "motor ids 3,3: the two joints need different ids");
+  c.joints[0].motor_id = 3;
+  c.joints[1].motor_id = 3;
+  EXPECT_EQ(sim::validate(c), "motor id 3 of joints 0 and 1 on bus 0: allowed once per bus");
   c = {};
   c.limits.t_min = -1e308;
   EXPECT_EQ(sim::validate(c), "limits: t_min = -1e+308, t_max = 18: allowed -10000 <= t_min < t_max <= 10000 [N m]");
@@ -163,14 +167,14 @@ TEST(CanPlant, LockstepMitRepliesOnceAfterIntegratingTheRound) {
 
   // The replies carry the state after one period with the decoded torques.
   sim::RigidBodySim<sim::TwoLinkArm> ref(sim::TwoLinkArm{}, core::Vec<2>(0.4, -0.3));
-  ref.step(plant.last_torque(), 1e-3, 1);
-  EXPECT_NEAR(plant.last_torque()(0), 10.0, hal::mit::quantum(lim.t_min, lim.t_max, 12));
-  EXPECT_EQ(plant.q(), ref.q());
+  ref.step(vec2(plant.last_torque()), 1e-3, 1);
+  EXPECT_NEAR(plant.last_torque()[0], 10.0, hal::mit::quantum(lim.t_min, lim.t_max, 12));
+  EXPECT_EQ(vec2(plant.q()), ref.q());
   for (std::size_t j = 0; j < 2; ++j) {
     auto r = hal::mit::decode_reply(rx[j].frame, 0, static_cast<std::uint8_t>(j + 1), lim);
     ASSERT_TRUE(r.ok());
     EXPECT_NEAR(r.value.v, ref.qd()(static_cast<Eigen::Index>(j)), hal::mit::quantum(lim.v_min, lim.v_max, 12));
-    EXPECT_NEAR(r.value.t, plant.last_torque()(static_cast<Eigen::Index>(j)), hal::mit::quantum(lim.t_min, lim.t_max, 12));
+    EXPECT_NEAR(r.value.t, plant.last_torque()[j], hal::mit::quantum(lim.t_min, lim.t_max, 12));
   }
 }
 
@@ -260,12 +264,12 @@ TEST(CanPlant, RealtimeMitWatchdogZeroesTheTorqueWhenCommandsStop) {
     rig.serve();
     EXPECT_TRUE(rig.driver.read_until(0).ok());
   }
-  EXPECT_NEAR(rig.plant.last_torque()(0), 20.0, 0.05);
+  EXPECT_NEAR(rig.plant.last_torque()[0], 20.0, 0.05);
   // 20 ms of silence: still commanded. Past 25 ms: zeroed, counted once per drive.
   rig.now += 20'000'000;
   rig.serve();
   EXPECT_FALSE(rig.plant.mit(0).watchdog_expired());
-  EXPECT_NEAR(rig.plant.last_torque()(0), 20.0, 0.05);
+  EXPECT_NEAR(rig.plant.last_torque()[0], 20.0, 0.05);
   rig.now += 10'000'000;
   rig.serve();
   EXPECT_TRUE(rig.plant.mit(0).watchdog_expired());
@@ -273,7 +277,7 @@ TEST(CanPlant, RealtimeMitWatchdogZeroesTheTorqueWhenCommandsStop) {
   EXPECT_EQ(rig.plant.stats().watchdog_expiries, 2U);
   rig.now += 1'000'000;
   rig.serve();
-  EXPECT_EQ(rig.plant.last_torque()(0), 0.0);
+  EXPECT_EQ(rig.plant.last_torque()[0], 0.0);
   // One reply per frame, even in real time: 2 enter + 10 commands.
   EXPECT_EQ(rig.plant.stats().replies, 12U);
 }
