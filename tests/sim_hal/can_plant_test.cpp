@@ -1,11 +1,14 @@
-// CanPlant over the in-process virtual CAN link: lock-step rounds, determinism of the closed loop
-// through MotorDriver, the drive watchdog, ODrive idle feedback and every fault option.
+// CanPlant over in-process virtual CAN links: lock-step rounds, determinism of the closed loop
+// through MotorDriver, the drive watchdog, ODrive idle feedback, every fault option, and plants of
+// N joints with mixed protocols on several buses.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <thread>
 #include <cstdint>
 #include <span>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -484,6 +487,365 @@ TEST(CanPlantFaults, ErrorFrameAtPutsTheHostBusOff) {
   EXPECT_EQ(bus_off_tick, 9);  // the 10th round reaches plant time 10 ms
   EXPECT_EQ(rig.link.host().counters().bus_off, 1U);
   EXPECT_EQ(rig.plant.stats().error_frames, 1U);
+}
+
+// ---- N joints, mixed protocols, several buses ----
+
+namespace od = hal::odrive;
+
+hal::CanFrame mit_command(std::uint32_t id, double tau, const hal::MitLimits& lim) {
+  hal::CanFrame f;
+  EXPECT_TRUE(hal::mit::encode_command(id, {0, 0, 0, 0, tau}, lim, f).ok());
+  return f;
+}
+
+// The torque an MIT drive applies for a pure-torque command: t_ff as it decodes it.
+double mit_applied(std::uint32_t id, double tau, const hal::MitLimits& lim) {
+  const hal::Decoded<hal::MitCommand> d = hal::mit::decode_command(mit_command(id, tau, lim), id, lim);
+  EXPECT_TRUE(d.ok());
+  return d.value.t;
+}
+
+std::size_t drain(hal::CanBus& bus, std::vector<hal::CanFrame>& out) {
+  std::array<hal::ReceivedFrame, 64> rx{};
+  std::size_t total = 0;
+  for (std::size_t n; (n = bus.receive(rx)) > 0; total += n)
+    for (std::size_t i = 0; i < n; ++i) out.push_back(rx[i].frame);
+  return total;
+}
+
+template <int N>
+void expect_state_eq(const sim::CanPlant& plant, const sim::RigidBodySim<sim::PlanarArm<N>>& ref) {
+  ASSERT_EQ(plant.q().size(), static_cast<std::size_t>(N));
+  for (int i = 0; i < N; ++i) {
+    const auto j = static_cast<std::size_t>(i);
+    EXPECT_EQ(plant.q()[j], ref.q()(i)) << "q of joint " << i;
+    EXPECT_EQ(plant.qd()[j], ref.qd()(i)) << "qd of joint " << i;
+  }
+}
+
+sim::ArmModelConfig planar_config(int links) {
+  sim::ArmModelConfig m;
+  m.kind = sim::ArmModelKind::planar;
+  for (int i = 0; i < links; ++i) {
+    const double k = 1.0 - 0.1 * i;
+    m.links.push_back({4.0 * k, 0.5 * k, 0.25 * k, 0.1 * k, 1.5 * k, 0.3 * k});
+  }
+  return m;
+}
+
+TEST(CanPlantJoints, ThreePlanarMitJointsInLockStepMatchTheDirectIntegrationBitForBit) {
+  sim::CanPlantConfig c;
+  c.joint_count = 3;
+  c.model = sim::three_link_arm_config();
+  c.lockstep = true;
+  c.limits = wide_limits();
+  const std::array<double, 3> q0{0.3, -0.2, 0.5};
+  for (std::size_t j = 0; j < 3; ++j) c.joints[j].q0 = q0[j];
+  ASSERT_EQ(sim::validate(c), "");
+  sim::VirtualCanLink link;
+  sim::CanPlant plant(link.device(), c);
+  const hal::MitLimits lim = wide_limits();
+  std::vector<hal::CanFrame> rx;
+  for (canid_t id : {1U, 2U, 3U}) (void)link.host().send(hal::mit::make_special(id, hal::mit::Special::enter_motor_mode));
+  plant.service(0);
+  ASSERT_EQ(drain(link.host(), rx), 3U);
+  const hal::Decoded<hal::MitReply> r3 = hal::mit::decode_reply(rx[2], 0, 3, lim);
+  ASSERT_TRUE(r3.ok());
+  EXPECT_NEAR(r3.value.p, 0.5, hal::mit::quantum(lim.p_min, lim.p_max, 16));
+
+  sim::RigidBodySim<sim::PlanarArm<3>> ref(sim::three_link_arm(), core::Vec<3>(q0[0], q0[1], q0[2]));
+  constexpr int kRounds = 50;
+  for (int k = 0; k < kRounds; ++k) {
+    const std::array<double, 3> tau{30.0 * std::sin(0.1 * k), -12.0 + 0.3 * k, 4.0 * std::cos(0.2 * k)};
+    core::Vec<3> applied;
+    rx.clear();
+    for (std::uint32_t j = 0; j < 3; ++j) {
+      (void)link.host().send(mit_command(j + 1, tau[j], lim));
+      plant.service(0);
+      // Nothing before the third joint's command completes the round.
+      ASSERT_EQ(drain(link.host(), rx), j < 2 ? 0U : 3U) << "round " << k << " joint " << j;
+      applied(static_cast<Eigen::Index>(j)) = mit_applied(j + 1, tau[j], lim);
+    }
+    ref.step(applied, 1e-3, 1);
+    for (std::size_t j = 0; j < 3; ++j) {
+      EXPECT_EQ(plant.last_torque()[j], applied(static_cast<Eigen::Index>(j)));
+      const auto r = hal::mit::decode_reply(rx[j], 0, static_cast<std::uint8_t>(j + 1), lim);
+      ASSERT_TRUE(r.ok());
+      EXPECT_NEAR(r.value.p, ref.q()(static_cast<Eigen::Index>(j)), hal::mit::quantum(lim.p_min, lim.p_max, 16));
+    }
+  }
+  EXPECT_EQ(plant.stats().rounds, static_cast<std::uint64_t>(kRounds));
+  expect_state_eq(plant, ref);
+  // The arm moved: a wrong model or torque mapping could not meet the reference by accident.
+  EXPECT_GT(std::abs(ref.q()(0) - q0[0]), 1e-3);
+  EXPECT_NE(plant.summary().find("protocol=mit\njoints=mit:0:1,mit:0:2,mit:0:3\n"), std::string::npos);
+  EXPECT_NE(plant.summary().find("\nq=" ), std::string::npos);
+}
+
+TEST(CanPlantJoints, MixedMitAndOdriveJointsOnOneBusEachSpeakTheirProtocol) {
+  sim::CanPlantConfig c;
+  c.lockstep = true;
+  c.limits = wide_limits();
+  c.joints[0].protocol = MotorProtocol::mit;
+  c.joints[0].motor_id = 1;
+  c.joints[1].protocol = MotorProtocol::odrive;
+  c.joints[1].motor_id = 2;  // CAN IDs 0x40..0x5F: clear of MIT id 1 and host id 0
+  hal::MitLimits odrive_limits = wide_limits();
+  odrive_limits.t_max = 7.5;  // the axis torque limit
+  c.joints[1].limits = odrive_limits;
+  ASSERT_EQ(sim::validate(c), "");
+  sim::VirtualCanLink link;
+  sim::CanPlant plant(link.device(), c);
+  std::vector<hal::CanFrame> rx;
+
+  // Idle feedback is the ODrive axis' alone: its heartbeat and estimate, nothing from the MIT drive.
+  plant.service(0);
+  ASSERT_EQ(drain(link.host(), rx), 2U);
+  EXPECT_EQ(rx[0].id(), od::make_id(2, od::kHeartbeat));
+  EXPECT_EQ(rx[1].id(), od::make_id(2, od::kGetEncoderEstimates));
+
+  (void)link.host().send(hal::mit::make_special(1, hal::mit::Special::enter_motor_mode));
+  (void)link.host().send(od::encode_set_axis_state(2, od::kAxisStateClosedLoop));
+  (void)link.host().send(od::encode_set_controller_mode(2, od::kControlModeTorque, od::kInputModePassthrough));
+  rx.clear();
+  plant.service(1'000'000);
+  // The MIT reply to enter motor mode and the axis' heartbeat for its new state.
+  ASSERT_EQ(drain(link.host(), rx), 2U);
+  EXPECT_EQ(rx[0].id(), 0U);
+  EXPECT_EQ(rx[1].id(), od::make_id(2, od::kHeartbeat));
+  EXPECT_EQ(plant.odrive(1).axis_state(), od::kAxisStateClosedLoop);
+  EXPECT_FALSE(plant.mit(1).motor_mode());  // joint 1's MIT slot is not on the bus
+
+  const hal::MitLimits lim = wide_limits();
+  sim::RigidBodySim<sim::TwoLinkArm> ref(sim::TwoLinkArm{}, core::Vec<2>(0.4, -0.3));
+  std::int64_t now = 2'000'000;
+  for (int k = 0; k < 20; ++k) {
+    rx.clear();
+    (void)link.host().send(mit_command(1, 25.0, lim));
+    (void)link.host().send(od::encode_set_input_torque(2, -9.0F));  // beyond the axis limit: 7.5 applies
+    plant.service(now += 1'000'000);
+    ref.step(core::Vec<2>(mit_applied(1, 25.0, lim), -7.5), 1e-3, 1);
+    // Round 0's poll also sends the axis' first cyclic heartbeat.
+    ASSERT_EQ(drain(link.host(), rx), k == 0 ? 3U : 2U) << k;
+    const auto mit_reply = hal::mit::decode_reply(rx[0], 0, 1, lim);
+    ASSERT_TRUE(mit_reply.ok()) << k;
+    EXPECT_NEAR(mit_reply.value.p, ref.q()(0), hal::mit::quantum(lim.p_min, lim.p_max, 16));
+    const auto est = od::decode_encoder_estimates(rx.back(), 2);
+    ASSERT_TRUE(est.ok()) << k;
+    EXPECT_NEAR(est.value.position_rad, ref.q()(1), 1e-6);
+  }
+  EXPECT_EQ(plant.last_torque()[1], -7.5);
+  EXPECT_EQ(plant.q()[0], ref.q()(0));
+  EXPECT_EQ(plant.q()[1], ref.q()(1));
+  EXPECT_EQ(plant.stats().rounds, 20U);
+  EXPECT_EQ(plant.stats().frames_ignored, 0U);
+  EXPECT_NE(plant.summary().find("protocol=mixed\njoints=mit:0:1,odrive:0:2\n"), std::string::npos);
+}
+
+TEST(CanPlantBuses, FourJointsOnTwoBusesAnswerEachOnItsOwnBus) {
+  sim::CanPlantConfig c;
+  c.joint_count = 4;
+  c.model = planar_config(4);
+  c.bus_count = 2;
+  c.host_ids = {0, 7};
+  c.lockstep = true;
+  c.limits = wide_limits();
+  // The same motor ids on both buses.
+  const std::array<std::size_t, 4> bus{0, 0, 1, 1};
+  const std::array<std::uint32_t, 4> id{1, 2, 1, 2};
+  for (std::size_t j = 0; j < 4; ++j) {
+    c.joints[j].bus = bus[j];
+    c.joints[j].motor_id = id[j];
+    c.joints[j].q0 = 0.1 * static_cast<double>(j);
+  }
+  ASSERT_EQ(sim::validate(c), "");
+  sim::VirtualCanLink link0, link1;
+  std::array<hal::CanBus*, 2> buses{&link0.device(), &link1.device()};
+  sim::CanPlant plant(buses, c);
+  std::array<hal::CanBus*, 2> hosts{&link0.host(), &link1.host()};
+  const hal::MitLimits lim = wide_limits();
+  std::vector<hal::CanFrame> rx0, rx1;
+  for (std::size_t j = 0; j < 4; ++j)
+    (void)hosts[bus[j]]->send(hal::mit::make_special(id[j], hal::mit::Special::enter_motor_mode));
+  plant.service(0);
+  ASSERT_EQ(drain(link0.host(), rx0), 2U);
+  ASSERT_EQ(drain(link1.host(), rx1), 2U);
+  EXPECT_EQ(rx1[0].id(), 7U);  // bus 1's host id
+  const auto first = hal::mit::decode_reply(rx1[1], 7, 2, lim);
+  ASSERT_TRUE(first.ok());
+  EXPECT_NEAR(first.value.p, 0.3, hal::mit::quantum(lim.p_min, lim.p_max, 16));  // joint 3, not joint 1
+
+  sim::RigidBodySim<sim::PlanarArm<4>> ref(sim::PlanarArm<4>({c.model.links[0], c.model.links[1], c.model.links[2],
+                                                              c.model.links[3]}),
+                                            core::Vec<4>(0.0, 0.1, 0.2, 0.3));
+  const std::array<double, 4> tau{6.0, -3.0, 2.0, -1.0};
+  for (int k = 0; k < 30; ++k) {
+    rx0.clear();
+    rx1.clear();
+    // Bus 0's commands alone do not complete the round: it waits for bus 1's.
+    (void)link0.host().send(mit_command(1, tau[0], lim));
+    (void)link0.host().send(mit_command(2, tau[1], lim));
+    plant.service(0);
+    EXPECT_EQ(drain(link0.host(), rx0) + drain(link1.host(), rx1), 0U) << k;
+    (void)link1.host().send(mit_command(1, tau[2], lim));
+    (void)link1.host().send(mit_command(2, tau[3], lim));
+    plant.service(0);
+    core::Vec<4> applied;
+    for (std::size_t j = 0; j < 4; ++j) applied(static_cast<Eigen::Index>(j)) = mit_applied(id[j], tau[j], lim);
+    ref.step(applied, 1e-3, 1);
+    ASSERT_EQ(drain(link0.host(), rx0), 2U) << k;
+    ASSERT_EQ(drain(link1.host(), rx1), 2U) << k;
+    for (std::size_t j = 0; j < 4; ++j) {
+      const hal::CanFrame& f = (bus[j] == 0 ? rx0 : rx1)[j % 2];
+      const auto r = hal::mit::decode_reply(f, bus[j] == 0 ? 0 : 7, static_cast<std::uint8_t>(id[j]), lim);
+      ASSERT_TRUE(r.ok()) << "joint " << j;
+      EXPECT_NEAR(r.value.p, ref.q()(static_cast<Eigen::Index>(j)), hal::mit::quantum(lim.p_min, lim.p_max, 16));
+    }
+  }
+  // Four doubles fill an AVX register: the plant's and this file's copies of the vectorised RK4 may
+  // fuse multiply-adds differently (-march=native, GCC's default fp-contract), a few ulp apart.
+  for (std::size_t j = 0; j < 4; ++j) {
+    EXPECT_NEAR(plant.q()[j], ref.q()(static_cast<Eigen::Index>(j)), 1e-14) << "q of joint " << j;
+    EXPECT_NEAR(plant.qd()[j], ref.qd()(static_cast<Eigen::Index>(j)), 1e-13) << "qd of joint " << j;
+  }
+  EXPECT_GT(std::abs(ref.q()(0)), 1e-3);  // it moved from q0 = 0
+  const sim::CanPlantStats& s = plant.stats();
+  EXPECT_EQ(s.rounds, 30U);
+  EXPECT_EQ(s.bus[0].frames_in, 2U + 60U);
+  EXPECT_EQ(s.bus[1].frames_in, 2U + 60U);
+  EXPECT_EQ(s.bus[0].frames_out, 2U + 60U);
+  EXPECT_EQ(s.bus[1].frames_out, 2U + 60U);
+  EXPECT_EQ(s.frames_in, 124U);
+  EXPECT_EQ(s.frames_ignored, 0U);
+  EXPECT_NE(plant.summary().find("\nbus1_frames_in=62\nbus1_frames_out=62\nbus1_send_failures=0\n"), std::string::npos);
+}
+
+TEST(CanPlantBuses, ErrorFrameGoesToItsBusOnly) {
+  sim::CanPlantConfig c;
+  c.bus_count = 2;
+  c.joints[1].bus = 1;
+  c.lockstep = true;
+  c.error_frame_at_s = 0.002;
+  c.error_frame_bus = 1;
+  ASSERT_EQ(sim::validate(c), "");
+  sim::VirtualCanLink link0, link1;
+  std::array<hal::CanBus*, 2> buses{&link0.device(), &link1.device()};
+  sim::CanPlant plant(buses, c);
+  std::vector<hal::CanFrame> rx;
+  for (int k = 0; k < 3; ++k) {
+    (void)link0.host().send(mit_command(1, 0.0, c.limits));
+    (void)link1.host().send(mit_command(2, 0.0, c.limits));
+    plant.service(0);
+    (void)drain(link0.host(), rx);
+    (void)drain(link1.host(), rx);
+  }
+  EXPECT_EQ(plant.stats().error_frames, 1U);
+  EXPECT_EQ(link1.host().counters().bus_off, 1U);
+  EXPECT_EQ(link0.host().counters().bus_off, 0U);
+  EXPECT_EQ(link1.host().state(), hal::BusState::bus_off);
+  EXPECT_EQ(link0.host().state(), hal::BusState::error_active);
+}
+
+TEST(CanPlantValidate, JointCountIsOneToEightAndMatchesTheModel) {
+  sim::CanPlantConfig c;
+  c.joint_count = 0;
+  EXPECT_EQ(sim::validate(c), "joint count 0: allowed 1..8");
+  c.joint_count = 9;
+  EXPECT_EQ(sim::validate(c), "joint count 9: allowed 1..8");
+  c.joint_count = 3;
+  EXPECT_EQ(sim::validate(c), "model: 2 joints (the two-link arm) for joint count 3: allowed the same number");
+  c.model = planar_config(3);
+  EXPECT_EQ(sim::validate(c), "");
+  c.joint_count = 8;
+  c.model = planar_config(8);
+  EXPECT_EQ(sim::validate(c), "");
+  c.joint_count = 1;
+  c.model = planar_config(1);
+  EXPECT_EQ(sim::validate(c), "");
+  c.model = planar_config(2);
+  EXPECT_EQ(sim::validate(c), "model: 2 joints (planar links) for joint count 1: allowed the same number");
+  c.joint_count = 2;
+  c.model.links[1].inertia = 0.0;
+  EXPECT_EQ(sim::validate(c), "model: planar link 1 inertia 0: allowed (0, 1e4] kg m^2");
+  c.model.links[1].inertia = 0.1;
+  c.model.links[1].com = 0.9;
+  EXPECT_EQ(sim::validate(c), "model: planar link 1 com 0.9: allowed [0, 0.45] m (the link's length)");
+  c = {};
+  c.model.two_link.p3 = 2.0;
+  EXPECT_EQ(sim::validate(c), "model: two-link p1 3.473, p2 0.196, p3 2: allowed p1 p2 - p2^2 - p3^2 > 0 (M positive definite)");
+  c = {};
+  c.drive_fault_at_s = 0.1;
+  c.drive_fault_code = 1;
+  c.mit_reply_dlc8 = true;
+  c.joint_count = 3;
+  c.model = planar_config(3);
+  c.drive_fault_joint = 3;
+  EXPECT_EQ(sim::validate(c), "drive fault joint 3: allowed 0..2");
+  // The code's range is the faulted joint's protocol's.
+  c.drive_fault_joint = 2;
+  c.drive_fault_code = 0x100;
+  EXPECT_EQ(sim::validate(c), "drive fault code 256: allowed 1..255 (the MIT error byte)");
+  c.joints[2].protocol = MotorProtocol::odrive;
+  c.joints[2].motor_id = 3;
+  EXPECT_EQ(sim::validate(c), "");
+}
+
+TEST(CanPlantValidate, MotorIdsAreUniquePerBusNotAcrossBuses) {
+  sim::CanPlantConfig c;
+  c.joints[1].motor_id = 1;
+  EXPECT_EQ(sim::validate(c), "motor id 1 of joints 0 and 1 on bus 0: allowed once per bus");
+  c.bus_count = 2;
+  c.joints[1].bus = 1;
+  EXPECT_EQ(sim::validate(c), "");
+  c.joints[1].bus = 2;
+  EXPECT_EQ(sim::validate(c), "bus 2 of joint 1: allowed 0..1 (bus count 2)");
+  c.joints[1].bus = 1;
+  c.host_ids[1] = 1;
+  EXPECT_EQ(sim::validate(c), "motor id 1 of joint 1: allowed 1..255 and != host id 1");
+  c.host_ids[1] = 0x800;
+  EXPECT_EQ(sim::validate(c), "host id 0x800 of bus 1: allowed 0..0x7FF");
+  c = {};
+  c.bus_count = 9;
+  EXPECT_EQ(sim::validate(c), "bus count 9: allowed 1..8");
+  c = {};
+  c.error_frame_at_s = 1.0;
+  c.error_frame_bus = 1;
+  EXPECT_EQ(sim::validate(c), "error frame bus 1: allowed 0..0 (bus count 1)");
+  // Two ODrive axes with one node id on one bus; on two buses they may share it.
+  c = {};
+  c.protocol = MotorProtocol::odrive;
+  c.joints[0].motor_id = 4;
+  c.joints[1].motor_id = 4;
+  EXPECT_EQ(sim::validate(c), "motor id 4 of joints 0 and 1 on bus 0: allowed once per bus");
+  c.bus_count = 2;
+  c.joints[1].bus = 1;
+  EXPECT_EQ(sim::validate(c), "");
+  // An MIT id inside an ODrive node's CAN IDs (node << 5 | cmd) on the same bus.
+  c = {};
+  c.joints[1].protocol = MotorProtocol::odrive;
+  c.joints[0].motor_id = 70;
+  EXPECT_EQ(sim::validate(c),
+            "motor id 70 of joint 0 (MIT) on bus 0: allowed outside 64..95, the CAN IDs of node 2 of joint 1 (ODrive)");
+  c.joints[0].motor_id = 1;
+  c.host_ids[0] = 0x41;
+  EXPECT_EQ(sim::validate(c),
+            "host id 65 of bus 0 (MIT replies): allowed outside 64..95, the CAN IDs of node 2 of joint 1 (ODrive)");
+  c.host_ids[0] = 0;
+  hal::MitLimits bad = hal::kAk80_9Limits;
+  bad.t_max = bad.t_min;
+  c.joints[0].limits = bad;
+  EXPECT_EQ(sim::validate(c).rfind("limits of joint 0: t_min = -18, t_max = -18: allowed", 0), 0U) << sim::validate(c);
+}
+
+TEST(CanPlantValidate, ConstructionRefusesABusListOfAnotherLength) {
+  sim::CanPlantConfig c;
+  c.bus_count = 2;
+  c.joints[1].bus = 1;
+  sim::VirtualCanLink link;
+  EXPECT_THROW(sim::CanPlant(link.device(), c), std::invalid_argument);
+  std::array<hal::CanBus*, 2> with_null{&link.device(), nullptr};
+  EXPECT_THROW(sim::CanPlant(with_null, c), std::invalid_argument);
 }
 
 }  // namespace
