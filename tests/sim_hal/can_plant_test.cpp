@@ -6,6 +6,7 @@
 #include <cmath>
 #include <thread>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -18,7 +19,9 @@
 #include "sslbpinn/hal/mit_codec.hpp"
 #include "sslbpinn/hal/motor_driver.hpp"
 #include "sslbpinn/hal/odrive_codec.hpp"
+#include "sslbpinn/sim_hal/arm_simulation.hpp"
 #include "sslbpinn/sim_hal/can_plant.hpp"
+#include "sslbpinn/sim_hal/measurement_noise.hpp"
 #include "sslbpinn/sim_hal/virtual_can_bus.hpp"
 
 namespace {
@@ -532,6 +535,44 @@ sim::ArmModelConfig planar_config(int links) {
     m.links.push_back({4.0 * k, 0.5 * k, 0.25 * k, 0.1 * k, 1.5 * k, 0.3 * k});
   }
   return m;
+}
+
+TEST(ArmSimulation, TwoLinkWithNoiseIsTheFixedSizeSimulationAndNoise) {
+  const std::array<double, 2> q0{0.4, -0.3};
+  const std::unique_ptr<sim::ArmSimulation> a = sim::make_arm_simulation(sim::ArmModelConfig{}, q0, 30.0, 7);
+  ASSERT_EQ(a->joints(), 2U);
+  sim::RigidBodySim<sim::TwoLinkArm> ref(sim::TwoLinkArm{}, core::Vec<2>(0.4, -0.3));
+  sim::MeasurementNoise<2> noise(30.0, 7);
+  std::array<double, 2> q{}, qd{};
+  for (int k = 0; k < 100; ++k) {
+    const std::array<double, 2> tau{10.0 * std::sin(0.05 * k), -2.0};
+    a->step(tau, 1e-3);
+    ref.step(core::Vec<2>(tau[0], tau[1]), 1e-3, 1);
+    a->measure(q, qd);
+    // The same draws in the same order: q's joints, then qd's.
+    const core::Vec<2> nq = noise.apply(ref.q(), 0), nqd = noise.apply(ref.qd(), 1);
+    ASSERT_EQ(q[0], nq(0)) << k;
+    ASSERT_EQ(q[1], nq(1)) << k;
+    ASSERT_EQ(qd[0], nqd(0)) << k;
+    ASSERT_EQ(qd[1], nqd(1)) << k;
+  }
+  EXPECT_EQ(vec2(a->q()), ref.q());
+  EXPECT_EQ(vec2(a->qd()), ref.qd());
+  EXPECT_NE(q[0], a->q()[0]);  // the noise is on
+}
+
+TEST(ArmSimulation, MakeRefusesAnInvalidModelOrAnotherNumberOfAngles) {
+  const std::array<double, 3> q0{};
+  EXPECT_THROW((void)sim::make_arm_simulation(sim::ArmModelConfig{}, q0, {}, 0), std::invalid_argument);
+  sim::ArmModelConfig nine;
+  nine.kind = sim::ArmModelKind::planar;
+  nine.links.resize(9);
+  EXPECT_EQ(sim::validate(nine), "planar arm with 9 links: allowed 1..8");
+  const std::array<double, 9> q9{};
+  EXPECT_THROW((void)sim::make_arm_simulation(nine, q9, {}, 0), std::invalid_argument);
+  const std::unique_ptr<sim::ArmSimulation> one = sim::make_arm_simulation(planar_config(1), std::array<double, 1>{0.5}, {}, 0);
+  EXPECT_EQ(one->joints(), 1U);
+  EXPECT_EQ(one->q()[0], 0.5);
 }
 
 TEST(CanPlantJoints, ThreePlanarMitJointsInLockStepMatchTheDirectIntegrationBitForBit) {
