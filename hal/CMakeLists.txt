@@ -4,11 +4,14 @@ add_library(sslbpinn_hal STATIC
   src/can_link.cpp
   src/clock.cpp
   src/decode.cpp
+  src/drive_group.cpp
   src/joint_actuators.cpp
   src/mit_codec.cpp
+  src/mit_drives.cpp
   src/mit_limits.cpp
   src/motor_driver.cpp
   src/odrive_codec.cpp
+  src/odrive_drives.cpp
   src/socketcan_bus.cpp
   src/stop_frames.cpp)
 add_library(sslbpinn::hal ALIAS sslbpinn_hal)

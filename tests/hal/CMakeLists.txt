@@ -1,11 +1,12 @@
-# hal unit tests: codecs, bus helpers, clock, SocketCAN error paths, MotorDriver over the virtual bus.
+# hal unit tests: codecs, bus helpers, clock, SocketCAN error paths, the drive groups and CanArm over the
+# virtual bus.
 sslbpinn_add_test(hal_mit_codec_test SOURCES mit_codec_test.cpp LIBS sslbpinn_hal)
 sslbpinn_add_test(hal_odrive_codec_test SOURCES odrive_codec_test.cpp LIBS sslbpinn_hal)
-sslbpinn_add_test(hal_motor_driver_mit_test SOURCES motor_driver_mit_test.cpp LIBS sslbpinn_hal sslbpinn_sim_can
+sslbpinn_add_test(hal_mit_drives_test SOURCES mit_drives_test.cpp LIBS sslbpinn_hal sslbpinn_sim_can
   LABELS unit threads)
-sslbpinn_add_test(hal_motor_driver_odrive_test SOURCES motor_driver_odrive_test.cpp LIBS sslbpinn_hal sslbpinn_sim_can
+sslbpinn_add_test(hal_odrive_drives_test SOURCES odrive_drives_test.cpp LIBS sslbpinn_hal sslbpinn_sim_can
   LABELS unit threads)
-sslbpinn_add_test(hal_motor_driver_alloc_test SOURCES motor_driver_alloc_test.cpp LIBS sslbpinn_hal sslbpinn_sim_can
+sslbpinn_add_test(hal_drives_alloc_test SOURCES drives_alloc_test.cpp LIBS sslbpinn_hal sslbpinn_sim_can
   LABELS unit threads)
 sslbpinn_add_test(hal_socketcan_bus_test SOURCES socketcan_bus_test.cpp LIBS sslbpinn_hal)
 sslbpinn_add_test(hal_can_bus_test SOURCES can_bus_test.cpp LIBS sslbpinn_hal)

@@ -74,6 +74,9 @@ class CanBus {
   // be sent. A queue kept while the drives did not acknowledge goes out the moment the bus
   // returns, stale commands included. Returns what was done, for the log.
   [[nodiscard]] virtual std::string flush_tx_queue() { return "in-process bus: no interface queue to flush"; }
+  // The file descriptor that poll(2) reports readable when a frame may be read, or -1 for a bus
+  // without one (in-process buses): CanArm waits on several buses in one poll when all have one.
+  [[nodiscard]] virtual int native_handle() const noexcept { return -1; }
 
  protected:
   CanBus() = default;

@@ -9,33 +9,12 @@
 #include <string>
 
 #include "sslbpinn/hal/can_bus.hpp"
+#include "sslbpinn/hal/drive_group.hpp"
 #include "sslbpinn/hal/joint_actuators.hpp"
 #include "sslbpinn/hal/mit_codec.hpp"
 #include "sslbpinn/hal/result.hpp"
 
 namespace sslbpinn::hal {
-
-enum class MotorProtocol : std::uint8_t { mit, odrive };
-
-// How one joint maps onto one drive.
-//
-// Convention (motor side = what the drive reports and accepts, after its own gearbox):
-//   joint position = sign * (motor position - zero_offset) / gear_ratio
-//   joint velocity = sign * motor velocity / gear_ratio
-//   joint torque   = sign * motor torque * gear_ratio
-//   motor torque command = sign * joint torque / gear_ratio
-// so power is the same on both sides. zero_offset is in motor radians. gear_ratio is an external
-// reduction (> 0); an AK80-9 already reports its output shaft, so it is 1 there.
-struct JointMapping {
-  std::uint32_t motor_id{0};  // MIT: motor CAN ID (1..255, != host_id); ODrive: node id (0..63)
-  double sign{1.0};           // +1 or -1: the joint turns with (+1) or against (-1) the motor
-  double gear_ratio{1.0};
-  double zero_offset{0.0};    // rad, motor side
-  // Host-side bound on the motor torque command [N m] (motor side: the joint's torque_max / gear_ratio),
-  // applied before the protocol's own range.
-  double torque_max{std::numeric_limits<double>::infinity()};
-  MitLimits mit_limits{kAk80_9Limits};  // MIT only: must match what is flashed in the drive
-};
 
 struct MotorDriverConfig {
   MotorProtocol protocol{MotorProtocol::mit};

@@ -60,8 +60,9 @@ class SocketCanBus final : public CanBus {
   // CAP_NET_ADMIN; without it the text says so and how to do it by hand.
   [[nodiscard]] std::string flush_tx_queue() override;
 
-  // The socket, for the crash handler's stop frames (signal_guard.hpp), which cannot call send().
-  [[nodiscard]] int native_handle() const noexcept { return fd_; }
+  // The socket: for the crash handler's stop frames (signal_guard.hpp), which cannot call send(),
+  // and for waiting on several buses at once.
+  [[nodiscard]] int native_handle() const noexcept override { return fd_; }
 
  private:
   SocketCanBus(int fd, std::string_view ifname, bool fd_enabled) noexcept;

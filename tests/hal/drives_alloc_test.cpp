@@ -1,4 +1,5 @@
-// Proves the MotorDriver per-tick path allocates nothing: a counting global operator new over 1000 ticks.
+// Proves the per-tick path of the drive groups and of CanArm allocates nothing: a counting global
+// operator new over thousands of ticks.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -7,8 +8,9 @@
 #include <new>
 
 #include "drive_plant.hpp"
-#include "sslbpinn/hal/motor_driver.hpp"
+#include "sslbpinn/hal/mit_drives.hpp"
 #include "sslbpinn/hal/odrive_codec.hpp"
+#include "sslbpinn/hal/odrive_drives.hpp"
 
 namespace {
 std::atomic<bool> g_counting{false};
@@ -41,7 +43,7 @@ namespace {
 
 constexpr std::int64_t kMs = 1'000'000;
 
-TEST(MotorDriverAllocation, CountingOperatorNewSeesAnAllocation) {
+TEST(DriveAllocation, CountingOperatorNewSeesAnAllocation) {
   // Guards the guard: if the replacement were not linked in, the test below could not fail.
   g_allocations = 0;
   g_counting = true;
@@ -51,18 +53,18 @@ TEST(MotorDriverAllocation, CountingOperatorNewSeesAnAllocation) {
   EXPECT_EQ(g_allocations.load(), 1U);
 }
 
-TEST(MotorDriverAllocation, ThousandMitTicksIncludingMissingRepliesAllocateNothing) {
+TEST(DriveAllocation, ThousandMitTicksIncludingMissingRepliesAllocateNothing) {
   sim::VirtualCanLink link(64);
   testing::DrivePlant plant(link.device());
   plant.add_mit(sim::MitEmulatorConfig{1, 0, kAk80_9Limits, 25, false});
   plant.add_mit(sim::MitEmulatorConfig{2, 0, kAk80_9Limits, 25, true});
-  MotorDriverConfig c;
+  DriveGroupConfig c;
   c.joint_count = 2;
   c.joints[0].motor_id = 1;
   c.joints[1] = JointMapping{2, -1.0, 2.0, 0.5, 10.0, kAk80_9Limits};
-  Result<MotorDriver> d = MotorDriver::create(link.host(), c);
+  Result<MitDrives> d = MitDrives::create(link.host(), c);
   ASSERT_TRUE(d.ok());
-  MotorDriver& driver = d.value();
+  MitDrives& driver = d.value();
   plant.start();
   ASSERT_TRUE(driver.enable(monotonic_now_ns() + 200 * kMs).ok());
   plant.stop();
@@ -85,18 +87,18 @@ TEST(MotorDriverAllocation, ThousandMitTicksIncludingMissingRepliesAllocateNothi
   EXPECT_EQ(driver.counters().command_not_finite, 20U);
 }
 
-TEST(MotorDriverAllocation, MitDriveFaultSaturatedAndLateRepliesAllocateNothing) {
+TEST(DriveAllocation, MitDriveFaultSaturatedAndLateRepliesAllocateNothing) {
   sim::VirtualCanLink link(64);
   testing::DrivePlant plant(link.device());
   plant.add_mit(sim::MitEmulatorConfig{1, 0, kAk80_9Limits, 25, false});
   plant.add_mit(sim::MitEmulatorConfig{2, 0, kAk80_9Limits, 25, true});
-  MotorDriverConfig c;
+  DriveGroupConfig c;
   c.joint_count = 2;
   c.joints[0].motor_id = 1;
   c.joints[1].motor_id = 2;
-  Result<MotorDriver> d = MotorDriver::create(link.host(), c);
+  Result<MitDrives> d = MitDrives::create(link.host(), c);
   ASSERT_TRUE(d.ok());
-  MotorDriver& driver = d.value();
+  MitDrives& driver = d.value();
   plant.start();
   ASSERT_TRUE(driver.enable(monotonic_now_ns() + 200 * kMs).ok());
   plant.stop();
@@ -126,19 +128,18 @@ TEST(MotorDriverAllocation, MitDriveFaultSaturatedAndLateRepliesAllocateNothing)
   EXPECT_EQ(driver.counters().late_replies, 200U);
 }
 
-TEST(MotorDriverAllocation, ThousandOdriveTicksAllocateNothing) {
+TEST(DriveAllocation, ThousandOdriveTicksAllocateNothing) {
   sim::VirtualCanLink link(64);
   testing::DrivePlant plant(link.device());
   plant.add_odrive(sim::OdriveEmulatorConfig{0, 5 * kMs, 1 * kMs, 0, 20.0});
   plant.add_odrive(sim::OdriveEmulatorConfig{1, 5 * kMs, 1 * kMs, 0, 20.0});
-  MotorDriverConfig c;
-  c.protocol = MotorProtocol::odrive;
+  DriveGroupConfig c;
   c.joint_count = 2;
   c.joints[0].motor_id = 0;
   c.joints[1].motor_id = 1;
-  Result<MotorDriver> d = MotorDriver::create(link.host(), c);
+  Result<OdriveDrives> d = OdriveDrives::create(link.host(), c);
   ASSERT_TRUE(d.ok());
-  MotorDriver& driver = d.value();
+  OdriveDrives& driver = d.value();
   plant.start();
   ASSERT_TRUE(driver.enable(monotonic_now_ns() + 500 * kMs).ok());
   plant.stop();

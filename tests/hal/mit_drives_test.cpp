@@ -1,13 +1,14 @@
-// MotorDriver with MIT-mode motors over the virtual bus: frames, mapping, staleness, anomalies.
+// MitDrives over the virtual bus: frames, mapping, staleness, anomalies, and how messages name joints.
 #include <gtest/gtest.h>
 
 #include <linux/can/error.h>
 
 #include <cmath>
 #include <limits>
+#include <string>
 
 #include "drive_plant.hpp"
-#include "sslbpinn/hal/motor_driver.hpp"
+#include "sslbpinn/hal/mit_drives.hpp"
 
 namespace sslbpinn::hal {
 namespace {
@@ -22,27 +23,28 @@ const double qp = mit::quantum(L.p_min, L.p_max, 16);
 const double qv = mit::quantum(L.v_min, L.v_max, 12);
 const double qt = mit::quantum(L.t_min, L.t_max, 12);
 
-// joint 0 -> motor 1 (+1, gear 1, no offset); joint 1 -> motor 2 (-1, gear 2, offset 0.5 rad).
-MotorDriverConfig two_joint_config() {
-  MotorDriverConfig c;
-  c.protocol = MotorProtocol::mit;
+// joint 0 "hip" -> motor 1 (+1, gear 1, no offset); joint 1 "knee" -> motor 2 (-1, gear 2, offset 0.5 rad).
+DriveGroupConfig two_joint_config() {
+  DriveGroupConfig c;
   c.joint_count = 2;
   c.joints[0] = JointMapping{1, 1.0, 1.0, 0.0, std::numeric_limits<double>::infinity(), L};
   c.joints[1] = JointMapping{2, -1.0, 2.0, 0.5, std::numeric_limits<double>::infinity(), L};
+  c.names[0] = joint_name("hip");
+  c.names[1] = joint_name("knee");
   return c;
 }
 
 class MitDriverTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    std::array<canid_t, MotorDriver::kMaxReplyIds> ids{};
-    const std::size_t n = MotorDriver::expected_reply_ids(config_, ids);
+    std::array<canid_t, 4> ids{};
+    const std::size_t n = MitDrives::expected_reply_ids(config_, ids);
     ASSERT_EQ(n, 1U);
     EXPECT_EQ(ids[0], 0U);
     ASSERT_TRUE(link_.host().set_filter(std::span(ids.data(), n)));
     plant_.add_mit(MitEmulatorConfig{1, 0, L, 25, false});
     plant_.add_mit(MitEmulatorConfig{2, 0, L, 25, true});
-    Result<MotorDriver> d = MotorDriver::create(link_.host(), config_);
+    Result<MitDrives> d = MitDrives::create(link_.host(), config_);
     ASSERT_TRUE(d.ok()) << d.error().message;
     driver_.emplace(std::move(d).value());
   }
@@ -61,10 +63,10 @@ class MitDriverTest : public ::testing::Test {
     return driver_->read_until(monotonic_now_ns() + wait_ns);
   }
 
-  MotorDriverConfig config_ = two_joint_config();
+  DriveGroupConfig config_ = two_joint_config();
   VirtualCanLink link_{64};
   DrivePlant plant_{link_.device()};
-  std::optional<MotorDriver> driver_;
+  std::optional<MitDrives> driver_;
 };
 
 TEST_F(MitDriverTest, EnableSendsEnterMotorModeToEachMotorAndConfirmsByReply) {
@@ -92,7 +94,7 @@ TEST_F(MitDriverTest, EnableFailsNamingTheMotorThatDidNotAnswer) {
   plant_.stop();
   EXPECT_EQ(s.error, ActuatorError::no_reply);
   EXPECT_EQ(s.joint, 1);
-  EXPECT_EQ(s.what(), "joint 1 (motor id 2): no reply to enter motor mode before the deadline");
+  EXPECT_EQ(s.what(), "knee (joint 1, motor id 2): no reply to enter motor mode before the deadline");
   EXPECT_FALSE(driver_->enabled());
   EXPECT_GE(waited, 20 * kMs);
   EXPECT_LT(waited, 200 * kMs);
@@ -182,7 +184,7 @@ TEST_F(MitDriverTest, MissingReplyMarksJointStaleAndKeepsLastValue) {
   const std::int64_t waited = monotonic_now_ns() - t0;
   EXPECT_EQ(s.error, ActuatorError::no_reply);
   EXPECT_EQ(s.joint, 1);
-  EXPECT_NE(s.what().find("joint 1 (id 2): no reply before the deadline (1 of 2 missing)"), std::string_view::npos)
+  EXPECT_NE(s.what().find("knee (joint 1, motor id 2): no reply before the deadline (1 of 2 missing)"), std::string_view::npos)
       << s.what();
   EXPECT_GE(waited, 3 * kMs);  // waited to the deadline for the silent motor, and no longer
   EXPECT_LT(waited, 100 * kMs);
@@ -239,7 +241,7 @@ TEST_F(MitDriverTest, DriveErrorCodeWhileEnabledIsADriveFaultUntilTheDisable) {
   ActuatorStatus s = tick();
   EXPECT_EQ(s.error, ActuatorError::drive_fault);
   EXPECT_EQ(s.joint, 1);
-  EXPECT_EQ(s.what(), "joint 1 (motor id 2): drive reports error code 0x05");
+  EXPECT_EQ(s.what(), "knee (joint 1, motor id 2): drive reports error code 0x05");
   EXPECT_EQ(driver_->feedback(1).drive_error, 0x05U);
   EXPECT_EQ(driver_->feedback(0).drive_error, 0U);  // DLC 6 motor has no error byte
   EXPECT_TRUE(driver_->feedback(1).fresh);          // the reading itself is kept
@@ -248,7 +250,7 @@ TEST_F(MitDriverTest, DriveErrorCodeWhileEnabledIsADriveFaultUntilTheDisable) {
   plant_.mit(1).set_error_code(0);
   s = tick();
   EXPECT_EQ(s.error, ActuatorError::drive_fault);
-  EXPECT_EQ(s.what(), "joint 1 (motor id 2): drive reports error code 0x05");
+  EXPECT_EQ(s.what(), "knee (joint 1, motor id 2): drive reports error code 0x05");
   EXPECT_EQ(driver_->counters().drive_faults, 1U);
   plant_.start();
   ASSERT_TRUE(driver_->disable(monotonic_now_ns() + 200 * kMs).ok());
@@ -266,7 +268,7 @@ TEST_F(MitDriverTest, EnableFailsOnAnErrorCodeInTheReplyToEnterMotorMode) {
   plant_.stop();
   EXPECT_EQ(s.error, ActuatorError::drive_fault);
   EXPECT_EQ(s.joint, 1);
-  EXPECT_EQ(s.what(), "joint 1 (motor id 2): drive reports error code 0x03 in its reply to enter motor mode");
+  EXPECT_EQ(s.what(), "knee (joint 1, motor id 2): drive reports error code 0x03 in its reply to enter motor mode");
   EXPECT_FALSE(driver_->enabled());
   // Cleared in the drive: the next enable goes through and the ticks run.
   plant_.mit(1).set_error_code(0);
@@ -365,7 +367,7 @@ TEST_F(MitDriverTest, CommandsAreClampedAndNonFiniteTorqueBecomesZero) {
   const ActuatorStatus s = driver_->command_torque(tau);
   EXPECT_EQ(s.error, ActuatorError::bad_command);
   EXPECT_EQ(s.joint, 1);
-  EXPECT_EQ(s.what(), "joint 1 torque = nan is not finite; sending 0");
+  EXPECT_EQ(s.what(), "knee (joint 1, motor id 2): torque = nan is not finite; sending 0");
   EXPECT_EQ(driver_->counters().command_clamped, 1U);
   EXPECT_EQ(driver_->counters().command_not_finite, 1U);
   ASSERT_TRUE(tick().ok());
@@ -376,12 +378,12 @@ TEST_F(MitDriverTest, CommandsAreClampedAndNonFiniteTorqueBecomesZero) {
   const double three[3] = {0.0, 0.0, 0.0};
   const ActuatorStatus wrong = driver_->command_torque(three);
   EXPECT_EQ(wrong.error, ActuatorError::bad_command);
-  EXPECT_EQ(wrong.what(), "command has 3 torques, the driver has 2 joints");
+  EXPECT_EQ(wrong.what(), "command has 3 torques for 2 joints");
 }
 
 TEST_F(MitDriverTest, HostTorqueLimitIsAppliedOnTheMotorSide) {
   config_.joints[1].torque_max = 1.0;  // motor side: joint torque 3 -> motor -1.5 -> clamp -1.0
-  Result<MotorDriver> d = MotorDriver::create(link_.host(), config_);
+  Result<MitDrives> d = MitDrives::create(link_.host(), config_);
   ASSERT_TRUE(d.ok());
   driver_.emplace(std::move(d).value());
   enable();
@@ -408,7 +410,7 @@ TEST_F(MitDriverTest, FullTxQueueIsCountedAndReportedStuckAfterThreeWritesInARow
   ActuatorStatus s = driver_->write();
   EXPECT_EQ(s.error, ActuatorError::tx_queue_full);
   EXPECT_EQ(s.joint, 0);
-  EXPECT_EQ(s.what(), "joint 0 (id 1): TX queue full, frame 0x001 dropped");
+  EXPECT_EQ(s.what(), "hip (joint 0, motor id 1): TX queue full, frame 0x001 dropped");
   EXPECT_EQ(driver_->write().error, ActuatorError::tx_queue_full);
   s = driver_->write();
   EXPECT_EQ(s.error, ActuatorError::tx_queue_stuck);
@@ -447,32 +449,129 @@ TEST_F(MitDriverTest, BusOffStopsSendingUntilRestart) {
 
 TEST(MitDriverConfig, ValidationNamesFieldValueAndRange) {
   sim::VirtualCanLink link;
-  MotorDriverConfig c = two_joint_config();
+  DriveGroupConfig c = two_joint_config();
   c.joints[1].gear_ratio = -2.0;
-  EXPECT_EQ(MotorDriver::validate(c), "joints[1].gear_ratio = -2: must be finite and > 0");
+  EXPECT_EQ(MitDrives::validate(c), "joints[1] (knee).gear_ratio = -2: must be finite and > 0");
   c = two_joint_config();
   c.joints[0].sign = 0.5;
-  EXPECT_EQ(MotorDriver::validate(c), "joints[0].sign = 0.5: must be +1 or -1");
+  EXPECT_EQ(MitDrives::validate(c), "joints[0] (hip).sign = 0.5: must be +1 or -1");
   c = two_joint_config();
   c.joints[1].motor_id = 1;
-  EXPECT_EQ(MotorDriver::validate(c), "joints[1].motor_id = 1: already used by joints[0]");
+  EXPECT_EQ(MitDrives::validate(c), "joints[1] (knee).motor_id = 1: already used by joints[0] (hip)");
   c = two_joint_config();
   c.joints[0].motor_id = 300;
-  EXPECT_EQ(MotorDriver::validate(c),
-            "joints[0].motor_id = 300: must be 1..255 (the reply names it in one byte) and differ from mit_host_id");
+  EXPECT_EQ(MitDrives::validate(c),
+            "joints[0] (hip).motor_id = 300: must be 1..255 (the reply names it in one byte) and differ from mit_host_id");
   c = two_joint_config();
   c.joint_count = 9;
-  EXPECT_EQ(MotorDriver::validate(c), "joint_count = 9: must be 1..8");
+  EXPECT_EQ(MitDrives::validate(c), "joint_count = 9: must be 1..8");
   c = two_joint_config();
   c.joints[1].mit_limits.v_max = -60.0;
-  EXPECT_EQ(MotorDriver::validate(c),
-            "joints[1].mit_limits: v_min = -50, v_max = -60: allowed -10000 <= v_min < v_max <= 10000 [rad/s]");
+  EXPECT_EQ(MitDrives::validate(c),
+            "joints[1] (knee).mit_limits: v_min = -50, v_max = -60: allowed -10000 <= v_min < v_max <= 10000 [rad/s]");
   c = two_joint_config();
   c.joints[0].torque_max = std::numeric_limits<double>::quiet_NaN();
-  const Result<MotorDriver> r = MotorDriver::create(link.host(), c);
+  const Result<MitDrives> r = MitDrives::create(link.host(), c);
   ASSERT_FALSE(r.ok());
-  EXPECT_EQ(r.error().message, "joints[0].torque_max = nan: must be > 0 (inf = none)");
+  EXPECT_EQ(r.error().message, "joints[0] (hip).torque_max = nan: must be > 0 (inf = none)");
 }
 
+
+// The steps read_until is made of: collect() never blocks and says whether every reply is in.
+TEST_F(MitDriverTest, ReadStepsCollectWithoutBlockingAndFinishJudgesWhatCame) {
+  enable();
+  ASSERT_TRUE(driver_->read_until(monotonic_now_ns()).ok());  // the enable's replies
+  (void)driver_->write();
+  driver_->begin_read();
+  const std::int64_t t0 = monotonic_now_ns();
+  EXPECT_FALSE(driver_->collect());  // nothing answered yet
+  EXPECT_LT(monotonic_now_ns() - t0, 50 * kMs);
+  plant_.mute(1, true);
+  plant_.pump(monotonic_now_ns());
+  EXPECT_FALSE(driver_->collect());  // motor 1 answered, motor 2 is silent
+  const ActuatorStatus s = driver_->finish_read(false);
+  EXPECT_EQ(s.error, ActuatorError::no_reply);
+  EXPECT_EQ(s.joint, 1);
+  EXPECT_EQ(driver_->missing_mask(), 0b10U);
+  EXPECT_EQ(driver_->stale_mask(), 0b10U);
+  EXPECT_TRUE(driver_->feedback(0).fresh);
+  EXPECT_EQ(driver_->counters().reads, 2U);
+  EXPECT_EQ(driver_->counters().missing_replies, 1U);
+
+  plant_.mute(1, false);
+  (void)driver_->write();
+  driver_->begin_read();
+  plant_.pump(monotonic_now_ns());
+  EXPECT_TRUE(driver_->collect());
+  EXPECT_TRUE(driver_->finish_read(false).ok());
+  EXPECT_EQ(driver_->missing_mask(), 0U);
+  // A wait that failed is a bus error, ahead of anything else.
+  driver_->begin_read();
+  const ActuatorStatus failed = driver_->finish_read(true);
+  EXPECT_EQ(failed.error, ActuatorError::bus_error);
+  EXPECT_EQ(failed.what(), "waiting on the bus failed");
+}
+
+// A group inside an arm: statuses carry the arm's joint index, messages its names, and messages
+// about the bus name the bus.
+TEST(MitDriverNames, StatusesCarryTheArmIndexAndMessagesTheNamesAndTheBus) {
+  sim::VirtualCanLink link{64};
+  DrivePlant plant{link.device()};
+  plant.add_mit(MitEmulatorConfig{1, 0, L, 25, false});
+  plant.add_mit(MitEmulatorConfig{2, 0, L, 25, false});
+  DriveGroupConfig c = two_joint_config();
+  c.arm_index = {3, 5};
+  c.names[0] = joint_name("wrist");
+  c.names[1] = joint_name("gripper");
+  c.bus_name = {'c', 'a', 'n', '1'};
+  Result<MitDrives> d = MitDrives::create(link.host(), c);
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  MitDrives& drives = d.value();
+  plant.start();
+  ASSERT_TRUE(drives.enable(monotonic_now_ns() + 200 * kMs).ok());
+  plant.stop();
+
+  plant.mute(1, true);
+  (void)drives.write();
+  plant.pump(monotonic_now_ns());
+  ActuatorStatus s = drives.read_until(monotonic_now_ns() + kMs);
+  EXPECT_EQ(s.error, ActuatorError::no_reply);
+  EXPECT_EQ(s.joint, 5);
+  EXPECT_EQ(s.what().rfind("gripper (joint 5, motor id 2): no reply before the deadline (1 of 2 missing)", 0), 0U)
+      << s.what();
+
+  link.host().fail_next_sends(6, SendStatus::queue_full);
+  (void)drives.write();
+  (void)drives.write();
+  s = drives.write();
+  EXPECT_EQ(s.error, ActuatorError::tx_queue_stuck);
+  EXPECT_EQ(s.joint, 3);
+  EXPECT_EQ(s.what(), "can1: TX queue full on 3 writes in a row (limit 3): the drives are not acknowledging");
+
+  link.host().inject_error_frame(make_bus_off_error_frame());
+  EXPECT_EQ(drives.read_until(monotonic_now_ns()).what(), "can1: bus-off while reading feedback");
+  EXPECT_EQ(drives.write().what(), "can1: bus-off: no commands sent");
+
+  c.joints[1].motor_id = 1;
+  EXPECT_EQ(MitDrives::validate(c), "joints[5] (gripper).motor_id = 1: already used by joints[3] (wrist)");
+}
+
+TEST(MitDriverNames, NamesMustBeOneTo31PrintableCharacters) {
+  DriveGroupConfig c = two_joint_config();
+  c.names[1] = joint_name("");
+  EXPECT_EQ(MitDrives::validate(c),
+            "joints[1].name = \"\": must be 1..31 printable ASCII characters (it names the joint in messages)");
+  c.names[1] = joint_name("el\tbow");
+  EXPECT_EQ(MitDrives::validate(c),
+            "joints[1].name = a name with the character 0x09: must be 1..31 printable ASCII characters (it names "
+            "the joint in messages)");
+  c.names[1].fill('x');  // no terminator within the 32 bytes
+  EXPECT_EQ(MitDrives::validate(c).rfind("joints[1].name = 32 characters or more: must be 1..31", 0), 0U);
+  c.names[1] = joint_name(std::string(40, 'y'));  // cut to 31
+  EXPECT_EQ(MitDrives::validate(c), "");
+  EXPECT_EQ(std::string(c.names[1].data()), std::string(31, 'y'));
+  EXPECT_EQ(std::string(default_joint_name(7).data()), "joint 7");
+  EXPECT_EQ(std::string(DriveGroupConfig{}.names[3].data()), "joint 3");
+}
 }  // namespace
 }  // namespace sslbpinn::hal

@@ -1,4 +1,4 @@
-// MotorDriver with ODrive axes over the virtual bus: enable/disable sequences, mapping, staleness, faults.
+// OdriveDrives over the virtual bus: enable/disable sequences, mapping, staleness, faults.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -8,8 +8,8 @@
 #include <thread>
 
 #include "drive_plant.hpp"
-#include "sslbpinn/hal/motor_driver.hpp"
 #include "sslbpinn/hal/odrive_codec.hpp"
+#include "sslbpinn/hal/odrive_drives.hpp"
 
 namespace sslbpinn::hal {
 namespace {
@@ -20,11 +20,12 @@ using testing::DrivePlant;
 constexpr std::int64_t kMs = 1'000'000;
 constexpr double kPi = std::numbers::pi;
 
-// joint 0 -> node 0 (+1, gear 1); joint 1 -> node 5 (-1, gear 3, offset 0.2 rad).
-MotorDriverConfig odrive_config() {
-  MotorDriverConfig c;
-  c.protocol = MotorProtocol::odrive;
+// joint 0 "hip" -> node 0 (+1, gear 1); joint 1 "knee" -> node 5 (-1, gear 3, offset 0.2 rad).
+DriveGroupConfig odrive_config() {
+  DriveGroupConfig c;
   c.joint_count = 2;
+  c.names[0] = joint_name("hip");
+  c.names[1] = joint_name("knee");
   c.joints[0].motor_id = 0;
   c.joints[1] = JointMapping{5, -1.0, 3.0, 0.2, 8.0, kAk80_9Limits};
   return c;
@@ -33,8 +34,8 @@ MotorDriverConfig odrive_config() {
 class OdriveDriverTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    std::array<canid_t, MotorDriver::kMaxReplyIds> ids{};
-    const std::size_t n = MotorDriver::expected_reply_ids(config_, ids);
+    std::array<canid_t, 2 * kMaxJoints> ids{};
+    const std::size_t n = OdriveDrives::expected_reply_ids(config_, ids);
     // node 0: 0x001, 0x009; node 5: 5 << 5 = 0xA0 -> 0x0A1, 0x0A9
     ASSERT_EQ(n, 4U);
     EXPECT_EQ(ids[0], 0x001U);
@@ -44,7 +45,7 @@ class OdriveDriverTest : public ::testing::Test {
     ASSERT_TRUE(link_.host().set_filter(std::span(ids.data(), n)));
     plant_.add_odrive(OdriveEmulatorConfig{0, 5 * kMs, 1 * kMs, 0, 20.0});
     plant_.add_odrive(OdriveEmulatorConfig{5, 5 * kMs, 1 * kMs, 0, 20.0});
-    Result<MotorDriver> d = MotorDriver::create(link_.host(), config_);
+    Result<OdriveDrives> d = OdriveDrives::create(link_.host(), config_);
     ASSERT_TRUE(d.ok()) << d.error().message;
     driver_.emplace(std::move(d).value());
   }
@@ -66,10 +67,10 @@ class OdriveDriverTest : public ::testing::Test {
     return driver_->read_until(monotonic_now_ns() + wait_ns);
   }
 
-  MotorDriverConfig config_ = odrive_config();
+  DriveGroupConfig config_ = odrive_config();
   sim::VirtualCanLink link_{64};
   DrivePlant plant_{link_.device()};
-  std::optional<MotorDriver> driver_;
+  std::optional<OdriveDrives> driver_;
   std::int64_t sim_time_{0};
 };
 
@@ -82,8 +83,8 @@ TEST_F(OdriveDriverTest, EnableSendsClearErrorsThenTorqueModeThenClosedLoop) {
   plant_.stop();
   ASSERT_TRUE(s.ok()) << s.what();
   EXPECT_TRUE(driver_->enabled());
-  EXPECT_EQ(driver_->odrive_axis_state(0), 8);
-  EXPECT_EQ(driver_->odrive_axis_state(1), 8);
+  EXPECT_EQ(driver_->axis_state(0), 8);
+  EXPECT_EQ(driver_->axis_state(1), 8);
   for (std::size_t i = 0; i < 2; ++i) {
     EXPECT_EQ(plant_.odrive(i).axis_state(), 8);
     EXPECT_EQ(plant_.odrive(i).axis_error(), 0U);
@@ -109,7 +110,7 @@ TEST_F(OdriveDriverTest, EnableReportsAnAxisWithoutHeartbeat) {
   plant_.stop();
   EXPECT_EQ(s.error, ActuatorError::no_reply);
   EXPECT_EQ(s.joint, 1);
-  EXPECT_NE(s.what().find("joint 1 (node 5): no heartbeat after Set_Axis_State(closed loop)"), std::string_view::npos)
+  EXPECT_NE(s.what().find("knee (joint 1, node 5): no heartbeat after Set_Axis_State(closed loop)"), std::string_view::npos)
       << s.what();
   EXPECT_FALSE(driver_->enabled());
 }
@@ -120,9 +121,9 @@ TEST(OdriveDriverEnable, NeedsAnEncoderEstimateBesidesTheClosedLoopHeartbeat) {
   DrivePlant plant{link.device()};
   plant.add_odrive(OdriveEmulatorConfig{0, 5 * kMs, 10'000 * kMs, 0, 20.0});
   plant.add_odrive(OdriveEmulatorConfig{5, 5 * kMs, 10'000 * kMs, 0, 20.0});
-  Result<MotorDriver> d = MotorDriver::create(link.host(), odrive_config());
+  Result<OdriveDrives> d = OdriveDrives::create(link.host(), odrive_config());
   ASSERT_TRUE(d.ok()) << d.error().message;
-  MotorDriver driver = std::move(d).value();
+  OdriveDrives driver = std::move(d).value();
   plant.start();
   // The first estimates go out at once; they are from before the request and do not count.
   std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -146,7 +147,7 @@ TEST_F(OdriveDriverTest, EnableReportsAnAxisThatStaysIdleWithItsError) {
   plant_.stop();
   EXPECT_EQ(s.error, ActuatorError::drive_fault);
   EXPECT_EQ(s.joint, 1);
-  EXPECT_EQ(s.what(), "joint 1 (node 5): after Set_Axis_State(closed loop) the axis reports state 1 (want 8) "
+  EXPECT_EQ(s.what(), "knee (joint 1, node 5): after Set_Axis_State(closed loop) the axis reports state 1 (want 8) "
                       "and axis_error 0x02000000");
 }
 
@@ -161,7 +162,7 @@ TEST_F(OdriveDriverTest, DisableSendsIdleAndConfirmsByHeartbeat) {
   EXPECT_EQ(log[0], odrive::encode_set_axis_state(0, 1));
   EXPECT_EQ(log[1], odrive::encode_set_axis_state(5, 1));
   EXPECT_EQ(plant_.odrive(0).axis_state(), 1);
-  EXPECT_EQ(driver_->odrive_axis_state(1), 1);
+  EXPECT_EQ(driver_->axis_state(1), 1);
 }
 
 TEST_F(OdriveDriverTest, TickSendsSetInputTorqueAndMapsEncoderEstimates) {
@@ -233,15 +234,15 @@ TEST_F(OdriveDriverTest, HeartbeatWithErrorWhileEnabledIsADriveFaultUntilTheDisa
   ActuatorStatus s = tick();
   EXPECT_EQ(s.error, ActuatorError::drive_fault);
   EXPECT_EQ(s.joint, 0);
-  EXPECT_EQ(s.what(), "joint 0 (node 0): axis_error 0x01000000, axis state 1 (idle) while running");
+  EXPECT_EQ(s.what(), "hip (joint 0, node 0): axis_error 0x01000000, axis state 1 (idle) while running");
   EXPECT_EQ(driver_->feedback(0).drive_error, odrive::kErrorWatchdogTimerExpired);
-  EXPECT_EQ(driver_->odrive_axis_state(0), 1);
+  EXPECT_EQ(driver_->axis_state(0), 1);
   EXPECT_GE(driver_->counters().drive_faults, 1U);
   EXPECT_EQ(driver_->stale_mask(), 0U);  // estimates keep streaming: the fault is not a missing reply
   // Reported on every read until the disable, heartbeat or not.
   s = tick();
   EXPECT_EQ(s.error, ActuatorError::drive_fault);
-  EXPECT_EQ(s.what(), "joint 0 (node 0): axis_error 0x01000000, axis state 1 (idle) while running");
+  EXPECT_EQ(s.what(), "hip (joint 0, node 0): axis_error 0x01000000, axis state 1 (idle) while running");
   plant_.start();
   const ActuatorStatus d = driver_->disable(monotonic_now_ns() + 500 * kMs);
   plant_.stop();
@@ -258,7 +259,7 @@ TEST_F(OdriveDriverTest, AnAxisLeavingClosedLoopWithoutAnErrorIsADriveFault) {
   const ActuatorStatus s = tick();
   EXPECT_EQ(s.error, ActuatorError::drive_fault);
   EXPECT_EQ(s.joint, 1);
-  EXPECT_EQ(s.what(), "joint 1 (node 5): axis_error 0x00000000, axis state 1 (idle) while running");
+  EXPECT_EQ(s.what(), "knee (joint 1, node 5): axis_error 0x00000000, axis state 1 (idle) while running");
   EXPECT_EQ(driver_->counters().drive_faults, 1U);
 }
 
@@ -267,7 +268,7 @@ TEST_F(OdriveDriverTest, AClosedLoopHeartbeatWithoutErrorIsNoFaultAndFloatsNever
   sim_time_ += 10 * kMs;  // a heartbeat (closed loop, no error) is due with this tick's estimate
   plant_.state(0) = {1e30, -1e30, 0.0};
   ASSERT_TRUE(tick().ok());
-  EXPECT_EQ(driver_->odrive_axis_state(0), 8);
+  EXPECT_EQ(driver_->axis_state(0), 8);
   EXPECT_EQ(driver_->counters().drive_faults, 0U);
   EXPECT_EQ(driver_->saturated_mask(), 0U);
   EXPECT_GT(driver_->feedback(0).position, 1e30);
@@ -287,11 +288,11 @@ TEST_F(OdriveDriverTest, FramesFromUnknownNodesOrCommandsAreWrongId) {
 
 TEST(OdriveDriverConfig, NodeIdOutOfRangeIsNamed) {
   sim::VirtualCanLink link;
-  MotorDriverConfig c = odrive_config();
+  DriveGroupConfig c = odrive_config();
   c.joints[1].motor_id = 64;
-  const Result<MotorDriver> r = MotorDriver::create(link.host(), c);
+  const Result<OdriveDrives> r = OdriveDrives::create(link.host(), c);
   ASSERT_FALSE(r.ok());
-  EXPECT_EQ(r.error().message, "joints[1].motor_id = 64: ODrive node id must be 0..63");
+  EXPECT_EQ(r.error().message, "joints[1] (knee).motor_id = 64: ODrive node id must be 0..63");
 }
 
 TEST_F(OdriveDriverTest, EstimatesStreamingDuringTheEnableAreNotDuplicates) {
