@@ -1,5 +1,6 @@
 # hal: bus/actuator/clock interfaces, the SocketCAN driver, motor protocol codecs and MotorDriver.
 add_library(sslbpinn_hal STATIC
+  src/can_arm.cpp
   src/can_bus.cpp
   src/can_link.cpp
   src/clock.cpp

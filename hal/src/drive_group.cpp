@@ -29,7 +29,8 @@ JointName joint_name(std::string_view text) noexcept {
   return n;
 }
 
-JointName default_joint_name(std::size_t index) noexcept {
+JointName joint_name_or_default(const JointName& name, std::size_t index) noexcept {
+  if (name[0] != '\0') return name;
   JointName n{};
   std::snprintf(n.data(), n.size(), "joint %zu", index);
   return n;
@@ -37,21 +38,19 @@ JointName default_joint_name(std::size_t index) noexcept {
 
 std::string validate_joint_name(const JointName& name, std::string_view joint) {
   const std::size_t len = strnlen(name.data(), name.size());
-  const auto bad = std::find_if(name.begin(), name.begin() + static_cast<std::ptrdiff_t>(len),
-                                [](char c) { return c < 0x20 || c > 0x7E; });
-  if (len >= 1 && len <= kMaxJointNameLength && bad == name.begin() + static_cast<std::ptrdiff_t>(len)) return {};
+  const auto end = name.begin() + static_cast<std::ptrdiff_t>(len);
+  const auto bad = std::find_if(name.begin(), end, [](char c) { return c < 0x20 || c > 0x7E; });
+  if (len <= kMaxJointNameLength && bad == end) return {};
   std::string value;
   if (len > kMaxJointNameLength) {
     value = "32 characters or more";
-  } else if (bad != name.begin() + static_cast<std::ptrdiff_t>(len)) {
+  } else {
     std::array<char, 48> b{};
     std::snprintf(b.data(), b.size(), "a name with the character 0x%02X", static_cast<unsigned char>(*bad));
     value = b.data();
-  } else {
-    value = "\"\"";
   }
-  return concat({joint, ".name = ", value, ": must be 1..", std::to_string(kMaxJointNameLength),
-                 " printable ASCII characters (it names the joint in messages)"});
+  return concat({joint, ".name = ", value, ": must be up to ", std::to_string(kMaxJointNameLength),
+                 " printable ASCII characters (it names the joint in messages; empty: \"joint <index>\")"});
 }
 
 std::string validate_joint_mapping(const JointMapping& m, MotorProtocol protocol, canid_t host_id,
@@ -89,12 +88,13 @@ std::string DriveGroup::validate_group(const DriveGroupConfig& c, MotorProtocol 
   for (std::size_t j = 0; j < c.joint_count; ++j) {
     const std::string joint = concat({"joints[", std::to_string(c.arm_index[j]), "]"});
     if (std::string e = validate_joint_name(c.names[j], joint); !e.empty()) return e;
-    const std::string named = concat({joint, " (", c.names[j].data(), ")"});
+    const std::string named = concat({joint, " (", joint_name_or_default(c.names[j], c.arm_index[j]).data(), ")"});
     if (std::string e = validate_joint_mapping(c.joints[j], protocol, c.mit_host_id, named); !e.empty()) return e;
     for (std::size_t k = 0; k < j; ++k) {
       if (c.joints[k].motor_id == c.joints[j].motor_id) {
         return concat({named, ".motor_id = ", std::to_string(c.joints[j].motor_id), ": already used by joints[",
-                       std::to_string(c.arm_index[k]), "] (", c.names[k].data(), ")"});
+                       std::to_string(c.arm_index[k]), "] (",
+                       joint_name_or_default(c.names[k], c.arm_index[k]).data(), ")"});
       }
     }
   }
@@ -102,15 +102,13 @@ std::string DriveGroup::validate_group(const DriveGroupConfig& c, MotorProtocol 
 }
 
 DriveGroupConfig::DriveGroupConfig() noexcept {
-  for (std::size_t i = 0; i < kMaxJoints; ++i) {
-    arm_index[i] = i;
-    names[i] = default_joint_name(i);
-  }
+  for (std::size_t i = 0; i < kMaxJoints; ++i) arm_index[i] = i;
 }
 
 DriveGroup::DriveGroup(CanBus& bus, const DriveGroupConfig& config, const char* id_label, bool streamed) noexcept
     : config_(config), bus_(&bus), id_label_(id_label), streamed_mask_(streamed ? all_joints() : 0U) {
   for (std::size_t j = 0; j < config_.joint_count; ++j) {
+    config_.names[j] = joint_name_or_default(config_.names[j], config_.arm_index[j]);
     command_lo_[j] = -config_.joints[j].torque_max;
     command_hi_[j] = config_.joints[j].torque_max;
   }

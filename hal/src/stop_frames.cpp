@@ -3,10 +3,29 @@
 
 #include <algorithm>
 
-#include "sslbpinn/hal/mit_codec.hpp"
-#include "sslbpinn/hal/odrive_codec.hpp"
+#include "arm_layout.hpp"
+#include "sslbpinn/hal/mit_drives.hpp"
+#include "sslbpinn/hal/odrive_drives.hpp"
 
 namespace sslbpinn::hal {
+
+StopFrames encode_stop_frames(const CanArmConfig& config, std::size_t bus) noexcept {
+  StopFrames out;
+  const detail::ArmLayout layout = detail::arm_layout(config);
+  for (const bool disable : {false, true}) {
+    for (std::size_t g = 0; g < layout.count; ++g) {
+      const detail::GroupLayout& group = layout.groups[g];
+      if (group.bus != bus) continue;
+      const bool mit = group.protocol == MotorProtocol::mit;
+      for (std::size_t l = 0; l < group.count; ++l) {
+        const JointMapping& m = config.joints[group.joints[l]].mapping;
+        out.frames[out.count++] = disable ? (mit ? MitDrives::encode_disable(m) : OdriveDrives::encode_disable(m))
+                                          : (mit ? MitDrives::encode_torque(m, 0.0) : OdriveDrives::encode_torque(m, 0.0));
+      }
+    }
+  }
+  return out;
+}
 
 StopFrames encode_stop_frames(const MotorDriverConfig& config) noexcept {
   StopFrames out;
@@ -14,17 +33,11 @@ StopFrames encode_stop_frames(const MotorDriverConfig& config) noexcept {
   const bool mit = config.protocol == MotorProtocol::mit;
   for (std::size_t j = 0; j < n; ++j) {
     const JointMapping& m = config.joints[j];
-    CanFrame& f = out.frames[out.count++];
-    if (mit) {
-      (void)mit::encode_command(m.motor_id, MitCommand{0.0, 0.0, 0.0, 0.0, 0.0}, m.mit_limits, f);
-    } else {
-      f = odrive::encode_set_input_torque(m.motor_id, 0.0F);
-    }
+    out.frames[out.count++] = mit ? MitDrives::encode_torque(m, 0.0) : OdriveDrives::encode_torque(m, 0.0);
   }
   for (std::size_t j = 0; j < n; ++j) {
-    const std::uint32_t id = config.joints[j].motor_id;
-    out.frames[out.count++] = mit ? mit::make_special(id, mit::Special::exit_motor_mode)
-                                  : odrive::encode_set_axis_state(id, odrive::kAxisStateIdle);
+    const JointMapping& m = config.joints[j];
+    out.frames[out.count++] = mit ? MitDrives::encode_disable(m) : OdriveDrives::encode_disable(m);
   }
   return out;
 }

@@ -6,6 +6,8 @@ sslbpinn_add_test(hal_mit_drives_test SOURCES mit_drives_test.cpp LIBS sslbpinn_
   LABELS unit threads)
 sslbpinn_add_test(hal_odrive_drives_test SOURCES odrive_drives_test.cpp LIBS sslbpinn_hal sslbpinn_sim_can
   LABELS unit threads)
+sslbpinn_add_test(hal_can_arm_test SOURCES can_arm_test.cpp LIBS sslbpinn_hal sslbpinn_sim_can
+  LABELS unit threads)
 sslbpinn_add_test(hal_drives_alloc_test SOURCES drives_alloc_test.cpp LIBS sslbpinn_hal sslbpinn_sim_can
   LABELS unit threads)
 sslbpinn_add_test(hal_socketcan_bus_test SOURCES socketcan_bus_test.cpp LIBS sslbpinn_hal)

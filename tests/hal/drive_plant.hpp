@@ -1,4 +1,4 @@
-// Test fixture: simulated drives served on the device end of a VirtualCanLink, by hand or from a thread.
+// Test fixture: simulated drives served on the device end of a bus, by hand or from a thread.
 #pragma once
 
 #include <array>
@@ -7,6 +7,7 @@
 #include <thread>
 #include <vector>
 
+#include "sslbpinn/hal/can_bus.hpp"
 #include "sslbpinn/hal/clock.hpp"
 #include "sslbpinn/sim_hal/mit_motor_emulator.hpp"
 #include "sslbpinn/sim_hal/odrive_axis_emulator.hpp"
@@ -14,32 +15,37 @@
 
 namespace sslbpinn::testing {
 
-// Holds up to 4 MIT motors or ODrive axes with a rotor state each, answers the frames arriving on
-// `bus` and logs what it received (fixed capacity, so serving never allocates).
+// Holds up to 4 drives, MIT motors and ODrive axes in any mix, with a rotor state each, answers the
+// frames arriving on `bus` and logs what it received (fixed capacity, so serving never allocates).
+// Drives are numbered in the order they are added: state(i), mute(i) and set_sticky_error(i) take
+// that number; mit(k) and odrive(k) the k-th drive of that kind.
 class DrivePlant {
  public:
   static constexpr std::size_t kMax = 4;
 
-  explicit DrivePlant(sim::VirtualCanBus& bus) : bus_(bus) {
+  explicit DrivePlant(hal::CanBus& bus) : bus_(bus) {
     mit_.reserve(kMax);
     odrive_.reserve(kMax);
+    drives_.reserve(kMax);
     log_.reserve(20000);
   }
   ~DrivePlant() { stop(); }
   DrivePlant(const DrivePlant&) = delete;
   DrivePlant& operator=(const DrivePlant&) = delete;
 
-  void add_mit(const sim::MitEmulatorConfig& c) { mit_.emplace_back(c); muted_.push_back(false); }
+  void add_mit(const sim::MitEmulatorConfig& c) {
+    mit_.emplace_back(c);
+    drives_.push_back({false, mit_.size() - 1});
+  }
   void add_odrive(const sim::OdriveEmulatorConfig& c) {
     odrive_.emplace_back(c);
-    muted_.push_back(false);
-    sticky_error_.push_back(0);
+    drives_.push_back({true, odrive_.size() - 1});
   }
 
-  sim::MitMotorEmulator& mit(std::size_t i) { return mit_[i]; }
-  sim::OdriveAxisEmulator& odrive(std::size_t i) { return odrive_[i]; }
+  sim::MitMotorEmulator& mit(std::size_t k) { return mit_[k]; }
+  sim::OdriveAxisEmulator& odrive(std::size_t k) { return odrive_[k]; }
   sim::MotorState& state(std::size_t i) { return state_[i]; }
-  // A fault that persists in the drive: re-raised after every frame the axis handles, so
+  // A fault that persists in an ODrive axis: re-raised after every frame the axis handles, so
   // Clear_Errors cannot clear it and a closed-loop request is refused.
   void set_sticky_error(std::size_t i, std::uint32_t bits) {
     const std::lock_guard lock(mutex_);
@@ -58,22 +64,25 @@ class DrivePlant {
       const std::size_t n = bus_.receive(rx);
       for (std::size_t k = 0; k < n; ++k) {
         if (log_.size() < log_.capacity()) log_.push_back(rx[k].frame);
-        for (std::size_t i = 0; i < mit_.size(); ++i) {
-          hal::CanFrame reply;
-          if (mit_[i].on_frame(rx[k].frame, state_[i], reply) && !muted_[i]) (void)bus_.send(reply);
-        }
-        for (std::size_t i = 0; i < odrive_.size(); ++i) {
+        for (std::size_t i = 0; i < drives_.size(); ++i) {
+          const Drive& d = drives_[i];
+          if (!d.odrive) {
+            hal::CanFrame reply;
+            if (mit_[d.index].on_frame(rx[k].frame, state_[i], reply) && !muted_[i]) (void)bus_.send(reply);
+            continue;
+          }
           std::array<hal::CanFrame, 2> out{};
-          const std::size_t m = odrive_[i].on_frame(rx[k].frame, now_ns, state_[i], out);
-          if (sticky_error_[i] != 0) odrive_[i].raise_error(sticky_error_[i]);
+          const std::size_t m = odrive_[d.index].on_frame(rx[k].frame, now_ns, state_[i], out);
+          if (sticky_error_[i] != 0) odrive_[d.index].raise_error(sticky_error_[i]);
           for (std::size_t j = 0; j < m && !muted_[i]; ++j) (void)bus_.send(out[j]);
         }
       }
       if (n < rx.size()) break;
     }
-    for (std::size_t i = 0; i < odrive_.size(); ++i) {
+    for (std::size_t i = 0; i < drives_.size(); ++i) {
+      if (!drives_[i].odrive) continue;
       std::array<hal::CanFrame, 2> out{};
-      const std::size_t m = odrive_[i].poll(now_ns, state_[i], out);
+      const std::size_t m = odrive_[drives_[i].index].poll(now_ns, state_[i], out);
       for (std::size_t j = 0; j < m && !muted_[i]; ++j) (void)bus_.send(out[j]);
     }
   }
@@ -103,12 +112,17 @@ class DrivePlant {
   }
 
  private:
-  sim::VirtualCanBus& bus_;
+  struct Drive {
+    bool odrive;
+    std::size_t index;  // into mit_ or odrive_
+  };
+  hal::CanBus& bus_;
   std::mutex mutex_;
   std::vector<sim::MitMotorEmulator> mit_;
   std::vector<sim::OdriveAxisEmulator> odrive_;
-  std::vector<bool> muted_;
-  std::vector<std::uint32_t> sticky_error_;
+  std::vector<Drive> drives_;
+  std::array<bool, kMax> muted_{};
+  std::array<std::uint32_t, kMax> sticky_error_{};
   std::array<sim::MotorState, kMax> state_{};
   std::vector<hal::CanFrame> log_;
   std::atomic<bool> running_{false};

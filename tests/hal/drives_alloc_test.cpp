@@ -6,8 +6,11 @@
 #include <cstdlib>
 #include <limits>
 #include <new>
+#include <optional>
 
 #include "drive_plant.hpp"
+#include "seqpacket_bus.hpp"
+#include "sslbpinn/hal/can_arm.hpp"
 #include "sslbpinn/hal/mit_drives.hpp"
 #include "sslbpinn/hal/odrive_codec.hpp"
 #include "sslbpinn/hal/odrive_drives.hpp"
@@ -173,5 +176,81 @@ TEST(DriveAllocation, ThousandOdriveTicksAllocateNothing) {
   EXPECT_LE(faults, 200U);
 }
 
+
+// Seven joints over three buses: can0 MIT motors 1..3 (joints 0..2); can1 MIT motor 1 (joint 3)
+// beside ODrive node 4 (joint 4); can2 ODrive nodes 0 and 1 (joints 5, 6). Every 100th tick can2
+// is silent, so the read waits out its deadline on the bus that does not answer.
+template <class Link>
+void seven_joints_on_three_buses(std::array<Link, 3>& links) {
+  std::array<std::optional<testing::DrivePlant>, 3> plants;
+  for (std::size_t b = 0; b < 3; ++b) plants[b].emplace(links[b].device());
+  for (std::uint8_t id = 1; id <= 3; ++id) plants[0]->add_mit(sim::MitEmulatorConfig{id, 0, kAk80_9Limits, 25, false});
+  plants[1]->add_mit(sim::MitEmulatorConfig{1, 0, kAk80_9Limits, 25, true});
+  plants[1]->add_odrive(sim::OdriveEmulatorConfig{4, 5 * kMs, 1 * kMs, 0, 20.0});
+  plants[2]->add_odrive(sim::OdriveEmulatorConfig{0, 5 * kMs, 1 * kMs, 0, 20.0});
+  plants[2]->add_odrive(sim::OdriveEmulatorConfig{1, 5 * kMs, 1 * kMs, 0, 20.0});
+
+  CanArmConfig c;
+  c.joint_count = 7;
+  c.bus_count = 3;
+  const std::array<std::size_t, 7> bus{0, 0, 0, 1, 1, 2, 2};
+  const std::array<std::uint32_t, 7> id{1, 2, 3, 1, 4, 0, 1};
+  for (std::size_t j = 0; j < 7; ++j) {
+    c.joints[j].bus = bus[j];
+    c.joints[j].protocol = j >= 4 ? MotorProtocol::odrive : MotorProtocol::mit;
+    c.joints[j].mapping.motor_id = id[j];
+    c.joints[j].mapping.torque_max = 10.0;
+  }
+  std::array<CanBus*, 3> buses{&links[0].host(), &links[1].host(), &links[2].host()};
+  Result<CanArm> a = CanArm::create(buses, c);
+  ASSERT_TRUE(a.ok()) << a.error().message;
+  CanArm& arm = a.value();
+  for (auto& p : plants) p->start();
+  const ActuatorStatus enabled = arm.enable(monotonic_now_ns() + 500 * kMs);
+  for (auto& p : plants) p->stop();
+  ASSERT_TRUE(enabled.ok()) << enabled.what();
+  ASSERT_EQ(arm.group_count(), 4U);
+
+  std::int64_t sim_time = monotonic_now_ns();
+  std::size_t ok_reads = 0, no_reply = 0;
+  g_allocations = 0;
+  g_counting = true;
+  for (int i = 0; i < 1000; ++i) {
+    const bool silent = i % 100 == 99;
+    plants[2]->mute(0, silent);
+    plants[2]->mute(1, silent);
+    std::array<double, 7> tau{};
+    for (std::size_t j = 0; j < 7; ++j) tau[j] = 0.001 * i * (j % 2 == 0 ? 1.0 : -1.0);
+    if (i % 50 == 0) tau[3] = std::numeric_limits<double>::quiet_NaN();
+    (void)arm.command_torque(tau);
+    (void)arm.write();
+    sim_time += kMs;
+    for (auto& p : plants) p->pump(sim_time);
+    const ActuatorStatus s = arm.read_until(monotonic_now_ns() + (silent ? 300'000 : 20 * kMs));
+    if (s.ok()) ++ok_reads;
+    if (s.error == ActuatorError::no_reply) ++no_reply;
+    (void)arm.bus_state();
+    (void)arm.stale_mask();
+    (void)arm.saturated_mask();
+  }
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0U);
+  EXPECT_EQ(ok_reads, 990U);
+  EXPECT_EQ(no_reply, 10U);
+  EXPECT_EQ(arm.counters().missing_replies, 20U);  // both axes of can2, ten times
+  EXPECT_EQ(arm.counters().command_not_finite, 20U);
+  EXPECT_EQ(arm.counters().writes, 4000U);  // four groups
+  EXPECT_EQ(arm.counters().wrong_id + arm.counters().malformed + arm.counters().unknown_motor, 0U);
+}
+
+TEST(DriveAllocation, CanArmWithSevenJointsOnThreeInProcessBusesAllocatesNothingPerTick) {
+  std::array<sim::VirtualCanLink, 3> links{sim::VirtualCanLink{64}, sim::VirtualCanLink{64}, sim::VirtualCanLink{64}};
+  seven_joints_on_three_buses(links);
+}
+
+TEST(DriveAllocation, CanArmWithSevenJointsOnThreePolledBusesAllocatesNothingPerTick) {
+  std::array<testing::SeqpacketLink, 3> links;
+  seven_joints_on_three_buses(links);
+}
 }  // namespace
 }  // namespace sslbpinn::hal

@@ -556,22 +556,33 @@ TEST(MitDriverNames, StatusesCarryTheArmIndexAndMessagesTheNamesAndTheBus) {
   EXPECT_EQ(MitDrives::validate(c), "joints[5] (gripper).motor_id = 1: already used by joints[3] (wrist)");
 }
 
-TEST(MitDriverNames, NamesMustBeOneTo31PrintableCharacters) {
+TEST(MitDriverNames, NamesAreUpTo31PrintableCharactersAndAnUnnamedJointIsItsIndex) {
   DriveGroupConfig c = two_joint_config();
-  c.names[1] = joint_name("");
-  EXPECT_EQ(MitDrives::validate(c),
-            "joints[1].name = \"\": must be 1..31 printable ASCII characters (it names the joint in messages)");
   c.names[1] = joint_name("el\tbow");
   EXPECT_EQ(MitDrives::validate(c),
-            "joints[1].name = a name with the character 0x09: must be 1..31 printable ASCII characters (it names "
-            "the joint in messages)");
+            "joints[1].name = a name with the character 0x09: must be up to 31 printable ASCII characters (it names "
+            "the joint in messages; empty: \"joint <index>\")");
   c.names[1].fill('x');  // no terminator within the 32 bytes
-  EXPECT_EQ(MitDrives::validate(c).rfind("joints[1].name = 32 characters or more: must be 1..31", 0), 0U);
+  EXPECT_EQ(MitDrives::validate(c).rfind("joints[1].name = 32 characters or more: must be up to 31", 0), 0U);
   c.names[1] = joint_name(std::string(40, 'y'));  // cut to 31
   EXPECT_EQ(MitDrives::validate(c), "");
   EXPECT_EQ(std::string(c.names[1].data()), std::string(31, 'y'));
-  EXPECT_EQ(std::string(default_joint_name(7).data()), "joint 7");
-  EXPECT_EQ(std::string(DriveGroupConfig{}.names[3].data()), "joint 3");
+
+  // Unnamed joints are "joint <arm index>", in validation and in statuses.
+  c = two_joint_config();
+  c.names[0] = joint_name("");
+  c.names[1] = joint_name("");
+  c.arm_index = {4, 6};
+  c.joints[1].motor_id = 1;
+  EXPECT_EQ(MitDrives::validate(c), "joints[6] (joint 6).motor_id = 1: already used by joints[4] (joint 4)");
+  c.joints[1].motor_id = 2;
+  sim::VirtualCanLink link{64};
+  Result<MitDrives> d = MitDrives::create(link.host(), c);
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  EXPECT_EQ(std::string(d.value().config().names[1].data()), "joint 6");
+  link.host().fail_next_sends(1, SendStatus::queue_full);
+  EXPECT_EQ(d.value().write().what(), "joint 4 (joint 4, motor id 1): TX queue full, frame 0x001 dropped");
 }
+
 }  // namespace
 }  // namespace sslbpinn::hal

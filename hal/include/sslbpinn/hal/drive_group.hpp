@@ -18,14 +18,14 @@
 
 namespace sslbpinn::hal {
 
-// A joint's name, as messages name it: 1 to 31 printable ASCII characters, in a fixed array so a
-// status that names a joint never allocates.
+// A joint's name, as messages name it: up to 31 printable ASCII characters, in a fixed array so a
+// status that names a joint never allocates. Empty means unnamed: the joint is then "joint <index>".
 inline constexpr std::size_t kMaxJointNameLength = 31;
 using JointName = std::array<char, kMaxJointNameLength + 1>;
 // `text` cut to kMaxJointNameLength characters.
 [[nodiscard]] JointName joint_name(std::string_view text) noexcept;
-// "joint <index>": the name of a joint nobody named.
-[[nodiscard]] JointName default_joint_name(std::size_t index) noexcept;
+// `name`, or "joint <index>" when it is empty.
+[[nodiscard]] JointName joint_name_or_default(const JointName& name, std::size_t index) noexcept;
 
 // How one joint maps onto one drive.
 //
@@ -51,8 +51,8 @@ struct JointMapping {
 // otherwise "<joint>.<field> = <value>: <allowed>", `joint` naming the joint ("joints[1] (elbow)").
 [[nodiscard]] std::string validate_joint_mapping(const JointMapping& m, MotorProtocol protocol, canid_t host_id,
                                                  std::string_view joint);
-// Empty when `name` holds 1..kMaxJointNameLength printable ASCII characters; else what is wrong,
-// `joint` naming the joint ("joints[1]").
+// Empty when `name` is empty or holds up to kMaxJointNameLength printable ASCII characters; else
+// what is wrong, `joint` naming the joint ("joints[1]").
 [[nodiscard]] std::string validate_joint_name(const JointName& name, std::string_view joint);
 
 // The joints of one group and how messages name them.
@@ -60,7 +60,7 @@ struct DriveGroupConfig {
   std::size_t joint_count{0};
   std::array<JointMapping, kMaxJoints> joints{};
   // Each joint's index and name in the arm it belongs to, for statuses (ActuatorStatus::joint is
-  // the arm index) and messages. By default index i here and "joint <i>".
+  // the arm index) and messages. By default index i here, and unnamed ("joint <arm index>").
   std::array<std::size_t, kMaxJoints> arm_index{};
   std::array<JointName, kMaxJoints> names{};
   canid_t mit_host_id{0};  // MIT replies go to this ID
