@@ -1,4 +1,5 @@
-# hal: bus/actuator/clock interfaces, the SocketCAN driver, motor protocol codecs and MotorDriver.
+# hal: bus/actuator/clock interfaces, the SocketCAN driver, motor protocol codecs, the drive groups
+# (MitDrives, OdriveDrives) and CanArm.
 add_library(sslbpinn_hal STATIC
   src/can_arm.cpp
   src/can_bus.cpp
@@ -10,7 +11,6 @@ add_library(sslbpinn_hal STATIC
   src/mit_codec.cpp
   src/mit_drives.cpp
   src/mit_limits.cpp
-  src/motor_driver.cpp
   src/odrive_codec.cpp
   src/odrive_drives.cpp
   src/socketcan_bus.cpp

@@ -1,72 +1,33 @@
-// MotorDriver over a CanBus behind the Backend interface (see can_backend.hpp).
+// hal::CanArm over a CanBus behind the Backend interface (see can_backend.hpp).
 #include "sslbpinn/firmware/can_backend.hpp"
 
 namespace sslbpinn::firmware {
 
 hal::Result<std::unique_ptr<CanBackend>> CanBackend::create(hal::CanBus& bus, const FwConfig& config) {
-  hal::Result<hal::MotorDriver> d = hal::MotorDriver::create(bus, motor_driver_config(config));
-  if (!d) return d.error();
-  return std::unique_ptr<CanBackend>(new CanBackend(bus, std::move(d).value()));
-}
-
-hal::ActuatorStatus CanBackend::enable(std::int64_t deadline_ns) noexcept {
-  const hal::ActuatorStatus st = driver_.enable(deadline_ns);
-  if (!st.ok() || fault_.ok()) return st;
-  const hal::BusState bus = bus_->state();
-  if (bus == hal::BusState::error_active) {
-    fault_ = {};
-    return st;
-  }
-  // The drives answered, but the bus has not recovered: the first tick would stop on the old fault.
-  const std::string_view b = hal::to_string(bus);
-  const std::string_view f = fault_.what();
-  return hal::ActuatorStatus::failure(hal::ActuatorError::bus_error, fault_.joint,
-                                      "drives enabled, but the bus is %.*s, not error-active: still latched: %.*s",
-                                      static_cast<int>(b.size()), b.data(), static_cast<int>(f.size()), f.data());
+  hal::CanBus* const buses[] = {&bus};
+  hal::Result<hal::CanArm> a = hal::CanArm::create(buses, can_arm_config(config));
+  if (!a) return a.error();
+  return std::unique_ptr<CanBackend>(new CanBackend(std::move(a).value()));
 }
 
 void CanBackend::read(std::int64_t deadline_ns, BackendFeedback& out) noexcept {
-  const hal::ActuatorStatus st = driver_.read_until(deadline_ns);
-  if (st.error == hal::ActuatorError::drive_fault && fault_.ok()) fault_ = st;
+  const hal::ActuatorStatus st = arm_.read_until(deadline_ns);
   for (std::size_t j = 0; j < 2; ++j) {
-    const hal::JointFeedback& f = driver_.feedback(j);
+    const hal::JointFeedback& f = arm_.feedback(j);
     out.q[j] = f.position;
     out.qd[j] = f.velocity;
     out.rx_time_ns[j] = f.rx_time_ns;
   }
-  out.stale_mask = driver_.stale_mask();
-  out.saturated_mask = driver_.saturated_mask();
-  out.bus = bus_->state();
-  out.fault = fault_;
+  out.stale_mask = arm_.stale_mask();
+  out.saturated_mask = arm_.saturated_mask();
+  out.bus = arm_.bus_state();
+  // A missing reply is the stale mask's business; anything else stops the arm.
+  out.fault = st.error == hal::ActuatorError::no_reply ? hal::ActuatorStatus::success() : st;
 }
 
 void CanBackend::write(const std::array<double, 2>& tau, double) noexcept {
-  driver_.command_torque(std::span<const double>(tau.data(), tau.size()));
-  const hal::ActuatorStatus st = driver_.write();
-  if ((st.error == hal::ActuatorError::tx_queue_stuck || st.error == hal::ActuatorError::bus_off) && fault_.ok())
-    fault_ = st;
-}
-
-std::string CanBackend::flush_tx_queue() { return bus_->flush_tx_queue(); }
-
-std::vector<std::pair<std::string, std::uint64_t>> CanBackend::counters() const {
-  const hal::ActuatorCounters& c = driver_.counters();
-  const hal::CanCounters b = bus_->counters();
-  return {{"commands_sent", c.commands_sent},     {"replies", c.replies},
-          {"missing_replies", c.missing_replies}, {"duplicate_replies", c.duplicate_replies},
-          {"late_replies", c.late_replies},       {"command_not_finite", c.command_not_finite},
-          {"wrong_id", c.wrong_id},               {"unknown_motor", c.unknown_motor},
-          {"malformed", c.malformed},             {"out_of_range", c.out_of_range},
-          {"tx_queue_full", c.tx_queue_full},     {"tx_errors", c.tx_errors},
-          {"command_clamped", c.command_clamped}, {"drive_faults", c.drive_faults},
-          {"bus_error_frames", b.error_frames},   {"bus_off", b.bus_off},
-          {"error_passive", b.error_passive},     {"error_warning", b.error_warning},
-          {"bus_restarted", b.restarted},         {"tx_timeouts", b.tx_timeouts},
-          {"controller_overflow", b.controller_overflow},
-          {"lost_arbitration", b.lost_arbitration}, {"protocol_errors", b.protocol_errors},
-          {"bus_errors", b.bus_errors},           {"transceiver_errors", b.transceiver_errors},
-          {"ack_errors", b.ack_errors},           {"rx_overflow", b.rx_overflow},
-          {"unexpected_frames", b.unexpected}};
+  (void)arm_.command_torque(std::span<const double>(tau.data(), tau.size()));
+  (void)arm_.write();
 }
 
 }  // namespace sslbpinn::firmware

@@ -155,8 +155,8 @@ int run_fw(int argc, char** argv) {
   if (cfg.bus.is_sim()) {
     backend = std::make_unique<SimBackend>(cfg, clock);
   } else {
-    std::array<canid_t, hal::MotorDriver::kMaxReplyIds> ids{};
-    const std::size_t n = hal::MotorDriver::expected_reply_ids(motor_driver_config(cfg), ids);
+    std::array<canid_t, hal::CanArm::kMaxReplyIds> ids{};
+    const std::size_t n = hal::CanArm::expected_reply_ids(can_arm_config(cfg), 0, ids);
     hal::Result<hal::SocketCanBus> opened =
         hal::SocketCanBus::open(cfg.bus.interface, std::span<const canid_t>(ids.data(), n));
     if (!opened) {
@@ -203,7 +203,7 @@ int run_fw(int argc, char** argv) {
   // short. Declared after socket_bus, so the crash stop is disarmed before the socket closes.
   LoopRequests requests;
   SignalGuard signals(requests);
-  if (socket_bus) signals.add_crash_stop(socket_bus->native_handle(), hal::encode_stop_frames(motor_driver_config(cfg)).view());
+  if (socket_bus) signals.add_crash_stop(socket_bus->native_handle(), hal::encode_stop_frames(can_arm_config(cfg), 0).view());
   std::fprintf(stderr, "sslbpinn-fw: %s\n", signals.summary().c_str());
 
   if (loop->enable()) loop->run(requests);

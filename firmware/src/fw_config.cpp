@@ -244,7 +244,7 @@ void validate(const FwConfig& c, const std::string& source) {
                       "the protocol of joints[0] (\"" + std::string(to_string(c.joints[0].protocol)) +
                           "\"): one bus speaks one protocol");
   if (!b.is_sim()) {
-    const std::string e = hal::MotorDriver::validate(motor_driver_config(c));
+    const std::string e = hal::CanArm::validate(can_arm_config(c));
     if (!e.empty()) throw ConfigError(source, "joints", "motor ids and mapping", e);
     check_joint_limits_against_drive(c, source);
     // Before anything moves: a bus that cannot carry a tick's frames in a period delays every reply.
@@ -322,15 +322,17 @@ std::string load_line(const BusLoad& l, const FwConfig& c) {
   return head + describe(l, c);
 }
 
-hal::MotorDriverConfig motor_driver_config(const FwConfig& c) {
-  hal::MotorDriverConfig m;
-  m.protocol = c.joints[0].protocol;
+hal::CanArmConfig can_arm_config(const FwConfig& c) {
+  hal::CanArmConfig m;
   m.joint_count = kFwJoints;
-  m.mit_host_id = c.bus.host_id;
+  std::snprintf(m.buses[0].name.data(), m.buses[0].name.size(), "%s", c.bus.interface.c_str());
+  m.buses[0].mit_host_id = c.bus.host_id;
   m.max_consecutive_tx_drops = c.bus.max_consecutive_tx_drops;
   for (std::size_t j = 0; j < kFwJoints; ++j) {
     const JointConfig& jc = c.joints[j];
-    hal::JointMapping& jm = m.joints[j];
+    m.joints[j].name = hal::joint_name(jc.name);
+    m.joints[j].protocol = jc.protocol;
+    hal::JointMapping& jm = m.joints[j].mapping;
     jm.motor_id = jc.motor_id;
     jm.sign = jc.sign;
     jm.gear_ratio = jc.gear_ratio;

@@ -1,8 +1,6 @@
 // Stop frames for a crash handler (see stop_frames.hpp).
 #include "sslbpinn/hal/stop_frames.hpp"
 
-#include <algorithm>
-
 #include "arm_layout.hpp"
 #include "sslbpinn/hal/mit_drives.hpp"
 #include "sslbpinn/hal/odrive_drives.hpp"
@@ -23,21 +21,6 @@ StopFrames encode_stop_frames(const CanArmConfig& config, std::size_t bus) noexc
                                           : (mit ? MitDrives::encode_torque(m, 0.0) : OdriveDrives::encode_torque(m, 0.0));
       }
     }
-  }
-  return out;
-}
-
-StopFrames encode_stop_frames(const MotorDriverConfig& config) noexcept {
-  StopFrames out;
-  const std::size_t n = std::min(config.joint_count, kMaxJoints);
-  const bool mit = config.protocol == MotorProtocol::mit;
-  for (std::size_t j = 0; j < n; ++j) {
-    const JointMapping& m = config.joints[j];
-    out.frames[out.count++] = mit ? MitDrives::encode_torque(m, 0.0) : OdriveDrives::encode_torque(m, 0.0);
-  }
-  for (std::size_t j = 0; j < n; ++j) {
-    const JointMapping& m = config.joints[j];
-    out.frames[out.count++] = mit ? MitDrives::encode_disable(m) : OdriveDrives::encode_disable(m);
   }
   return out;
 }

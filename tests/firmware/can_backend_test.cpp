@@ -338,7 +338,7 @@ TEST(CanBackendLockstep, MitDriveFaultStopsNamingJointMotorAndCodeThenZeroTorque
   EXPECT_EQ(stop->tick, 201);
   EXPECT_EQ(stop->reason, fw::StopReason::drive_fault);
   EXPECT_EQ(stop->joint, 1);
-  EXPECT_EQ(stop->text(), "joint 1 (motor id 2): drive reports error code 0x05");
+  EXPECT_EQ(stop->text(), "elbow (joint 1, motor id 2): drive reports error code 0x05");
   EXPECT_EQ(rig.loop->tick_count(), 202);
   // 2 enter motor mode, 2 commands per tick, 2 exit motor mode.
   EXPECT_EQ(rig.bus.sent.size(), 2U + 2U * 202U + 2U);
@@ -371,7 +371,7 @@ TEST(CanBackendLockstep, OdriveAxisErrorStopsNamingJointNodeErrorAndStateThenZer
   // 200 (201 ms) is the first after the fault at 200 ms; tick 201 reads it.
   EXPECT_EQ(stop->tick, 201);
   EXPECT_EQ(stop->joint, 0);
-  EXPECT_EQ(stop->text(), "joint 0 (node 1): axis_error 0x02000000, axis state 1 (idle) while running");
+  EXPECT_EQ(stop->text(), "shoulder (joint 0, node 1): axis_error 0x02000000, axis state 1 (idle) while running");
   EXPECT_EQ(rig.loop->tick_count(), 202);
   // Clear_Errors, Set_Controller_Mode, Set_Axis_State per axis; 2 torques per tick; 2 idle requests.
   EXPECT_EQ(rig.bus.sent.size(), 6U + 2U * 202U + 2U);
@@ -476,8 +476,8 @@ TEST(CanBackendLockstep, ReenableAfterABusOffThatRecoveredRunsOnOnlyOnceTheBusIs
   // bus-off of its zero-torque write; the drives could not confirm the disable.
   EXPECT_EQ(seen[2], "203 running->safe-stop stale feedback: shoulder: no fresh feedback for 4 ticks (limit 3)");
   EXPECT_EQ(seen[3],
-            "204 safe-stop->safe-stop stale feedback: disable not confirmed (joint 0 (id 1): the bus refused frame "
-            "0x001): the drives are unreachable");
+            "204 safe-stop->safe-stop stale feedback: disable not confirmed (shoulder (joint 0, motor id 1): the bus "
+            "refused frame 0x001): the drives are unreachable");
   // Re-enable with the bus at error-warning: the drives answer, but the latched fault stays.
   EXPECT_EQ(seen[4], "351 safe-stop->enabling none: re-enable requested after stale feedback");
   EXPECT_EQ(seen[5],

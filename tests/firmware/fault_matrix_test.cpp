@@ -460,7 +460,7 @@ TEST(FaultMatrix, MitDriveFaultStopsNamingTheJointAndCode) {
   r.pc.drive_fault_code = 0x05;
   r.run();
   expect_stop(r, fw::StopReason::drive_fault, tick_of_plant_time(r, 0.5), 1,
-              "joint 1 (motor id 2): drive reports error code 0x05");
+              "elbow (joint 1, motor id 2): drive reports error code 0x05");
   EXPECT_EQ(r.loop->supervisor().last_transition().reason, fw::StopReason::drive_fault);
 }
 
@@ -470,7 +470,7 @@ TEST(FaultMatrix, OdriveAxisErrorStopsNamingTheJointAndCode) {
   r.pc.drive_fault_joint = 0;
   r.pc.drive_fault_code = 0x40;
   r.run();
-  expect_stop(r, fw::StopReason::drive_fault, tick_of_plant_time(r, 0.5), 1, "joint 0 (node 1): axis_error 0x00000040");
+  expect_stop(r, fw::StopReason::drive_fault, tick_of_plant_time(r, 0.5), 1, "shoulder (joint 0, node 1): axis_error 0x00000040");
 }
 
 // ---- the process -----------------------------------------------------------------------------

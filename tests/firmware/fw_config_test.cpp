@@ -42,8 +42,8 @@ TEST(FwConfig, ExampleFilesParse) {
   EXPECT_EQ(od.joints[0].protocol, sslbpinn::hal::MotorProtocol::odrive);
   EXPECT_EQ(od.joints[1].sign, -1.0);
   EXPECT_EQ(od.safety.on_safe_stop, fw::OnSafeStop::hold);
-  const sslbpinn::hal::MotorDriverConfig m = fw::motor_driver_config(od);
-  EXPECT_DOUBLE_EQ(m.joints[0].torque_max, 15.0 / 9.0);
+  const sslbpinn::hal::CanArmConfig m = fw::can_arm_config(od);
+  EXPECT_DOUBLE_EQ(m.joints[0].mapping.torque_max, 15.0 / 9.0);
 }
 
 TEST(FwConfig, ControllerTablesUseTheSimParser) {
@@ -248,7 +248,7 @@ TEST(JointLimits, TorqueLimitBeyondWhatTheDriveCanBeCommandedIsRefused) {
   const fw::FwConfig c = fw::parse_fw_config(can_joints(gear9 + "torque_max = 162.0\n"), "ok.toml");
   EXPECT_DOUBLE_EQ(fw::commandable_torque(c.joints[0]), 162.0);
   // The driver's own limit is then exactly the drive's range: nothing is clamped below torque_max.
-  EXPECT_DOUBLE_EQ(fw::motor_driver_config(c).joints[0].torque_max, 18.0);
+  EXPECT_DOUBLE_EQ(fw::can_arm_config(c).joints[0].mapping.torque_max, 18.0);
   // An AK70-10 gives 25 N m.
   EXPECT_NO_THROW((void)fw::parse_fw_config(can_joints("limits = \"AK70-10\"\ntorque_max = 25.0\n"), "ok.toml"));
   expect_refused(can_joints("limits = \"AK70-10\"\ntorque_max = 25.5\n"), "joints[0].torque_max", "25.5",

@@ -185,13 +185,11 @@ TEST(SignalGuard, APipeWithoutReaderIsEpipeAndAFileOverItsLimitIsEfbig) {
 
 // ---------------------------------------------------------------- crashes
 
-hal::MotorDriverConfig mit_two_joints() {
-  hal::MotorDriverConfig c;
-  c.protocol = hal::MotorProtocol::mit;
+hal::CanArmConfig mit_two_joints() {
+  hal::CanArmConfig c;
   c.joint_count = 2;
-  c.joints[0].motor_id = 1;
-  c.joints[1].motor_id = 2;
-  c.mit_host_id = 0;
+  c.joints[0].mapping.motor_id = 1;
+  c.joints[1].mapping.motor_id = 2;
   return c;
 }
 
@@ -290,7 +288,7 @@ TEST_P(CrashStop, WritesZeroTorqueThenTheDisableAndDiesOfTheSignal) {
   const Crash& c = GetParam();
   int sv[2];
   ASSERT_EQ(::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, sv), 0);
-  const hal::StopFrames frames = hal::encode_stop_frames(mit_two_joints());
+  const hal::StopFrames frames = hal::encode_stop_frames(mit_two_joints(), 0);
   ASSERT_EQ(frames.count, 4U);
   const int status = in_child([&] {
     ::close(sv[0]);
@@ -352,7 +350,7 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(SignalGuard, CrashStopTakesAtMostItsSocketsAndFrames) {
   LoopRequests rq;
   SignalGuard guard(rq);
-  const hal::StopFrames frames = hal::encode_stop_frames(mit_two_joints());
+  const hal::StopFrames frames = hal::encode_stop_frames(mit_two_joints(), 0);
   std::vector<hal::CanFrame> too_many(SignalGuard::kMaxCrashFrames + 1);
   EXPECT_FALSE(guard.add_crash_stop(3, too_many));
   EXPECT_FALSE(guard.add_crash_stop(-1, frames.view()));

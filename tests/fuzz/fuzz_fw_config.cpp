@@ -3,14 +3,14 @@
 //
 // Properties: any text either parses or throws ConfigError naming the file, the value and what is
 // allowed (see config_error_check.hpp); a parsed configuration passes validate() again, its MIT
-// ranges pass validate_mit_limits, and on a CAN bus its motor driver configuration is valid.
+// ranges pass validate_mit_limits, and on a CAN bus its CanArm configuration is valid.
 #include <cstdint>
 #include <string_view>
 
 #include "config_error_check.hpp"
 #include "sslbpinn/firmware/fw_config.hpp"
 #include "sslbpinn/hal/mit_codec.hpp"
-#include "sslbpinn/hal/motor_driver.hpp"
+#include "sslbpinn/hal/can_arm.hpp"
 
 namespace fw = sslbpinn::firmware;
 namespace hal = sslbpinn::hal;
@@ -34,7 +34,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     FUZZ_CHECK(e.empty(), "joint %s: %s", j.name.c_str(), e.c_str());
   }
   if (!c.bus.is_sim()) {
-    const std::string e = hal::MotorDriver::validate(fw::motor_driver_config(c));
+    const std::string e = hal::CanArm::validate(fw::can_arm_config(c));
     FUZZ_CHECK(e.empty(), "bus %s: %s", c.bus.interface.c_str(), e.c_str());
   }
   return 0;

@@ -1,7 +1,7 @@
 // Test-only crash trigger of sslbpinn-fw-crash (tests/hil): the firmware linked with
 // -Wl,--wrap=write, so its write() calls land here. The K-th CAN frame the process writes, with
 // K = $SSLBPINN_TEST_CRASH_AT_FRAME, is not sent: the write dereferences a null pointer instead
-// (SIGSEGV inside the loop's tick, in MotorDriver::write). Every other write, the crash handler's
+// (SIGSEGV inside the loop's tick, in the drives' write()). Every other write, the crash handler's
 // stop frames among them, goes through unchanged. Never part of the released program.
 #include <linux/can.h>
 #include <sys/socket.h>

@@ -1,4 +1,4 @@
-// sslbpinn-hil-driver: the core controller on the paper's trajectory through MotorDriver on a
+// sslbpinn-hil-driver: the core controller on the paper's trajectory through hal::CanArm on a
 // SocketCAN interface, for the HIL tracking tests (until the firmware runs there).
 //
 //   sslbpinn-hil-driver --iface vcan0 --protocol mit|odrive --seconds 10 --t-max 80 --out DIR
@@ -23,7 +23,7 @@
 
 #include "hil_reference.hpp"
 #include "sslbpinn/hal/clock.hpp"
-#include "sslbpinn/hal/motor_driver.hpp"
+#include "sslbpinn/hal/can_arm.hpp"
 #include "sslbpinn/hal/socketcan_bus.hpp"
 
 namespace {
@@ -46,7 +46,7 @@ std::int64_t percentile(std::vector<std::int64_t> v, double p) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"sslbpinn-hil-driver: core controller through MotorDriver on SocketCAN"};
+  CLI::App app{"sslbpinn-hil-driver: core controller through hal::CanArm on SocketCAN"};
   std::string iface, protocol = "mit", out_dir = ".";
   double seconds = 10.0, rate = 1000.0, t_max = 80.0;
   std::int64_t reply_timeout_us = 900;
@@ -61,35 +61,38 @@ int main(int argc, char** argv) {
   app.add_option("--out", out_dir, "output directory");
   CLI11_PARSE(app, argc, argv);
 
-  hal::MotorDriverConfig cfg;
-  cfg.protocol = protocol == "odrive" ? hal::MotorProtocol::odrive : hal::MotorProtocol::mit;
+  const hal::MotorProtocol kind = protocol == "odrive" ? hal::MotorProtocol::odrive : hal::MotorProtocol::mit;
+  hal::CanArmConfig cfg;
   cfg.joint_count = 2;
   for (std::size_t j = 0; j < 2; ++j) {
-    cfg.joints[j].motor_id = static_cast<std::uint32_t>(j + 1);
-    cfg.joints[j].mit_limits = hal::kAk80_9Limits;
-    cfg.joints[j].mit_limits.t_min = -t_max;
-    cfg.joints[j].mit_limits.t_max = t_max;
+    cfg.joints[j].protocol = kind;
+    hal::JointMapping& m = cfg.joints[j].mapping;
+    m.motor_id = static_cast<std::uint32_t>(j + 1);
+    m.mit_limits = hal::kAk80_9Limits;
+    m.mit_limits.t_min = -t_max;
+    m.mit_limits.t_max = t_max;
   }
-  std::array<canid_t, hal::MotorDriver::kMaxReplyIds> ids{};
-  const std::size_t n_ids = hal::MotorDriver::expected_reply_ids(cfg, ids);
+  std::array<canid_t, hal::CanArm::kMaxReplyIds> ids{};
+  const std::size_t n_ids = hal::CanArm::expected_reply_ids(cfg, 0, ids);
   auto bus = hal::SocketCanBus::open(iface, std::span<const canid_t>(ids.data(), n_ids), {.allow_fd = false});
   if (!bus) {
     std::fprintf(stderr, "sslbpinn-hil-driver: %s\n", bus.error().message.c_str());
     return 2;
   }
-  auto created = hal::MotorDriver::create(*bus, cfg);
+  hal::CanBus* const buses[] = {&bus.value()};
+  auto created = hal::CanArm::create(buses, cfg);
   if (!created) {
     std::fprintf(stderr, "sslbpinn-hil-driver: %s\n", created.error().message.c_str());
     return 2;
   }
-  hal::MotorDriver& drv = created.value();
+  hal::CanArm& drv = created.value();
   hal::MonotonicClock clock;
   if (const hal::ActuatorStatus s = drv.enable(clock.now_ns() + 3 * hal::kNsPerSecond); !s.ok()) {
     std::fprintf(stderr, "sslbpinn-hil-driver: enable failed: %.*s\n", static_cast<int>(s.what().size()),
                  s.what().data());
     return 2;
   }
-  if (cfg.protocol == hal::MotorProtocol::odrive) {
+  if (kind == hal::MotorProtocol::odrive) {
     // Start right after an idle estimate so none arrives between our first command and its round.
     (void)bus->wait_readable_until(clock.now_ns() + 100'000'000);
     (void)drv.read_until(clock.now_ns());

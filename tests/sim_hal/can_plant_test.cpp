@@ -1,5 +1,5 @@
 // CanPlant over the in-process virtual CAN link: lock-step rounds, determinism of the closed loop
-// through MotorDriver, the drive watchdog, ODrive idle feedback and every fault option.
+// through hal::CanArm, the drive watchdog, ODrive idle feedback and every fault option.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -12,7 +12,7 @@
 #include "hil_reference.hpp"
 #include "sslbpinn/hal/clock.hpp"
 #include "sslbpinn/hal/mit_codec.hpp"
-#include "sslbpinn/hal/motor_driver.hpp"
+#include "sslbpinn/hal/can_arm.hpp"
 #include "sslbpinn/hal/odrive_codec.hpp"
 #include "sslbpinn/sim_hal/can_plant.hpp"
 #include "sslbpinn/sim_hal/virtual_can_bus.hpp"
@@ -39,27 +39,33 @@ sim::CanPlantConfig plant_config(MotorProtocol p, bool lockstep) {
   return c;
 }
 
-hal::MotorDriverConfig driver_config(MotorProtocol p) {
-  hal::MotorDriverConfig c;
-  c.protocol = p;
+hal::CanArmConfig driver_config(MotorProtocol p) {
+  hal::CanArmConfig c;
   c.joint_count = 2;
   for (std::size_t j = 0; j < 2; ++j) {
-    c.joints[j].motor_id = static_cast<std::uint32_t>(j + 1);
-    c.joints[j].mit_limits = wide_limits();
+    c.joints[j].name = hal::joint_name(j == 0 ? "shoulder" : "elbow");
+    c.joints[j].protocol = p;
+    c.joints[j].mapping.motor_id = static_cast<std::uint32_t>(j + 1);
+    c.joints[j].mapping.mit_limits = wide_limits();
   }
   return c;
+}
+
+hal::CanArm make_arm(hal::CanBus& bus, MotorProtocol p) {
+  hal::CanBus* const buses[] = {&bus};
+  return hal::CanArm::create(buses, driver_config(p)).value();
 }
 
 // Host and plant on one thread: the plant is serviced whenever the host waits.
 struct Rig {
   sim::VirtualCanLink link;
   sim::CanPlant plant;
-  hal::MotorDriver driver;
+  hal::CanArm driver;
   std::int64_t now;
 
   Rig(MotorProtocol p, const sim::CanPlantConfig& pc)
       : plant(link.device(), pc),
-        driver(std::move(hal::MotorDriver::create(link.host(), driver_config(p)).value())),
+        driver(make_arm(link.host(), p)),
         now(hal::monotonic_now_ns()) {}
 
   void serve(int rounds = 1) {
@@ -438,7 +444,7 @@ TEST(CanPlantFaults, DriveFaultAtReportsTheMitErrorCodeFromThatRoundOn) {
   const FirstFault f = run_until_drive_fault(rig, 50);
   // Round k ends at plant time k + 1 ms; the fault comes after round 9's replies (10 ms): round 10's carry it.
   EXPECT_EQ(f.tick, 10);
-  EXPECT_EQ(f.status.what(), "joint 1 (motor id 2): drive reports error code 0x05");
+  EXPECT_EQ(f.status.what(), "elbow (joint 1, motor id 2): drive reports error code 0x05");
   EXPECT_EQ(rig.plant.mit(1).error_code(), 0x05);
   EXPECT_EQ(rig.plant.mit(0).error_code(), 0);
   EXPECT_EQ(rig.plant.stats().drive_faults, 1U);
@@ -457,7 +463,7 @@ TEST(CanPlantFaults, DriveFaultAtIdlesTheOdriveAxisAndItsNextHeartbeatSaysSo) {
   // Heartbeats on plant time: with round 0's poll (1 ms), then every 100 ms: the one at 101 ms
   // (round 100) is the first after the fault at 10 ms.
   EXPECT_EQ(f.tick, 100);
-  EXPECT_EQ(f.status.what(), "joint 0 (node 1): axis_error 0x02000000, axis state 1 (idle) while running");
+  EXPECT_EQ(f.status.what(), "shoulder (joint 0, node 1): axis_error 0x02000000, axis state 1 (idle) while running");
   EXPECT_EQ(rig.plant.odrive(0).axis_state(), hal::odrive::kAxisStateIdle);
   EXPECT_EQ(rig.plant.odrive(0).torque(), 0.0);
   EXPECT_EQ(rig.plant.odrive(1).axis_state(), hal::odrive::kAxisStateClosedLoop);

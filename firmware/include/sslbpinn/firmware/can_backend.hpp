@@ -1,4 +1,4 @@
-// CanBackend: the joints as MIT or ODrive drives through hal::MotorDriver over any hal::CanBus.
+// CanBackend: the joints as MIT or ODrive drives through hal::CanArm over any hal::CanBus.
 #pragma once
 
 #include <memory>
@@ -6,7 +6,7 @@
 
 #include "sslbpinn/firmware/backend.hpp"
 #include "sslbpinn/firmware/fw_config.hpp"
-#include "sslbpinn/hal/motor_driver.hpp"
+#include "sslbpinn/hal/can_arm.hpp"
 #include "sslbpinn/hal/result.hpp"
 
 namespace sslbpinn::firmware {
@@ -17,23 +17,23 @@ class CanBackend final : public Backend {
   [[nodiscard]] static hal::Result<std::unique_ptr<CanBackend>> create(hal::CanBus& bus, const FwConfig& config);
 
   [[nodiscard]] std::string_view name() const noexcept override { return "can"; }
-  // The driver's enable sequence. A fault latched before (stuck TX queue, bus-off on write, a drive
+  // The arm's enable sequence. A fault latched before (stuck TX queue, bus-off on write, a drive
   // fault) is cleared only when the sequence succeeds on a bus that is error-active again; on any
-  // other bus state the enable fails with the bus state and the latched fault.
-  hal::ActuatorStatus enable(std::int64_t deadline_ns) noexcept override;
-  hal::ActuatorStatus disable(std::int64_t deadline_ns) noexcept override { return driver_.disable(deadline_ns); }
+  // other bus state the enable fails with the bus state and the latched fault (hal::CanArm).
+  hal::ActuatorStatus enable(std::int64_t deadline_ns) noexcept override { return arm_.enable(deadline_ns); }
+  hal::ActuatorStatus disable(std::int64_t deadline_ns) noexcept override { return arm_.disable(deadline_ns); }
   void read(std::int64_t deadline_ns, BackendFeedback& out) noexcept override;
   void write(const std::array<double, 2>& tau, double dt) noexcept override;
   // The bus's flush (hal::CanBus::flush_tx_queue; on SocketCAN the link goes down and up).
-  std::string flush_tx_queue() override;
-  [[nodiscard]] std::vector<std::pair<std::string, std::uint64_t>> counters() const override;
-  [[nodiscard]] const hal::MotorDriver& driver() const noexcept { return driver_; }
+  std::string flush_tx_queue() override { return arm_.flush_tx_queue(); }
+  [[nodiscard]] std::vector<std::pair<std::string, std::uint64_t>> counters() const override {
+    return arm_.counter_list();
+  }
+  [[nodiscard]] const hal::CanArm& arm() const noexcept { return arm_; }
 
  private:
-  CanBackend(hal::CanBus& bus, hal::MotorDriver driver) : bus_(&bus), driver_(std::move(driver)) {}
-  hal::CanBus* bus_;
-  hal::MotorDriver driver_;
-  hal::ActuatorStatus fault_{};  // latched tx_queue_stuck / bus_off on write / drive_fault, until enable()
+  explicit CanBackend(hal::CanArm arm) : arm_(std::move(arm)) {}
+  hal::CanArm arm_;
 };
 
 }  // namespace sslbpinn::firmware

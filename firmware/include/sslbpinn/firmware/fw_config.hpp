@@ -29,7 +29,7 @@
 #include "sslbpinn/firmware/controller_toml.hpp"
 #include "sslbpinn/firmware/value_range.hpp"
 #include "sslbpinn/hal/mit_codec.hpp"
-#include "sslbpinn/hal/motor_driver.hpp"
+#include "sslbpinn/hal/can_arm.hpp"
 
 namespace sslbpinn::firmware {
 
@@ -154,8 +154,8 @@ struct BusLoad {
 // "bus vcan0: load 50.0 % (limit 80 %): " then describe(): the line the start and the plan print.
 [[nodiscard]] std::string load_line(const BusLoad& l, const FwConfig& c);
 
-// The motor driver's view of the joints (CAN backends).
-[[nodiscard]] hal::MotorDriverConfig motor_driver_config(const FwConfig& c);
+// The joints as hal::CanArm drives them (CAN backends): both on bus 0, named as configured.
+[[nodiscard]] hal::CanArmConfig can_arm_config(const FwConfig& c);
 
 [[nodiscard]] std::string_view to_string(hal::MotorProtocol p) noexcept;
 [[nodiscard]] std::string_view to_string(OnSafeStop s) noexcept;

@@ -3,7 +3,7 @@
 
 #include <cstdint>
 
-#include "sslbpinn/hal/motor_driver.hpp"
+#include "sslbpinn/hal/motor_protocol.hpp"
 
 namespace sslbpinn::hal {
 

@@ -8,7 +8,6 @@
 
 #include "sslbpinn/hal/can_arm.hpp"
 #include "sslbpinn/hal/can_frame.hpp"
-#include "sslbpinn/hal/motor_driver.hpp"
 
 namespace sslbpinn::hal {
 
@@ -26,7 +25,5 @@ struct StopFrames {
 // then Set_Axis_State(idle). Empty for a bus the configuration does not have; the configuration is
 // assumed valid (CanArm::validate).
 [[nodiscard]] StopFrames encode_stop_frames(const CanArmConfig& config, std::size_t bus) noexcept;
-// The same for the joints of one MotorDriver.
-[[nodiscard]] StopFrames encode_stop_frames(const MotorDriverConfig& config) noexcept;
 
 }  // namespace sslbpinn::hal

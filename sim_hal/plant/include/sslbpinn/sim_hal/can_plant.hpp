@@ -12,7 +12,7 @@
 #include "sslbpinn/core/types.hpp"
 #include "sslbpinn/hal/can_bus.hpp"
 #include "sslbpinn/hal/mit_codec.hpp"
-#include "sslbpinn/hal/motor_driver.hpp"
+#include "sslbpinn/hal/motor_protocol.hpp"
 #include "sslbpinn/sim_hal/measurement_noise.hpp"
 #include "sslbpinn/sim_hal/mit_motor_emulator.hpp"
 #include "sslbpinn/sim_hal/odrive_axis_emulator.hpp"
