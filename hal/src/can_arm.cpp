@@ -48,7 +48,7 @@ DriveGroupConfig group_config(const CanArmConfig& c, const GroupLayout& g) noexc
   }
   out.mit_host_id = c.buses[g.bus].mit_host_id;
   out.max_consecutive_tx_drops = c.max_consecutive_tx_drops;
-  if (c.bus_count > 1) std::memcpy(out.bus_name.data(), c.buses[g.bus].name.data(), kMaxBusNameLength);
+  if (c.bus_count > 1) out.bus_name = c.buses[g.bus].name;
   return out;
 }
 
@@ -143,14 +143,7 @@ std::string CanArm::validate(const CanArmConfig& config) {
   }
   for (std::size_t b = 0; b < c.bus_count; ++b) {
     const BusName& name = c.buses[b].name;
-    const std::size_t len = strnlen(name.data(), name.size());
-    const bool printable = std::all_of(name.begin(), name.begin() + static_cast<std::ptrdiff_t>(len),
-                                       [](char ch) { return ch >= 0x21 && ch <= 0x7E; });
-    if (len > kMaxBusNameLength || !printable) {
-      return concat({"buses[", std::to_string(b), "].name: must be up to ", std::to_string(kMaxBusNameLength),
-                     " printable ASCII characters without spaces (it names the bus in messages and counters; "
-                     "empty: its index)"});
-    }
+    if (std::string e = validate_bus_name(name, concat({"buses[", std::to_string(b), "]"})); !e.empty()) return e;
     for (std::size_t k = 0; k < b; ++k) {
       if (std::strcmp(c.buses[k].name.data(), name.data()) == 0) {
         return concat({bus_text(c, b), ".name = ", name.data(), ": already the name of buses[", std::to_string(k),

@@ -21,6 +21,22 @@ std::string field_error(std::string_view joint, const char* field, double value,
   return buf.data();
 }
 
+// Empty when `name` holds a terminator and only the characters [lowest, '~'] before it; else
+// "<owner>.name = <what is wrong>: <allowed>".
+std::string name_error(std::span<const char> name, char lowest, std::string_view owner, std::string_view allowed) {
+  const std::size_t len = strnlen(name.data(), name.size());
+  const auto end = name.begin() + static_cast<std::ptrdiff_t>(len);
+  const auto bad = std::find_if(name.begin(), end, [lowest](char c) { return c < lowest || c > 0x7E; });
+  if (len < name.size() && bad == end) return {};
+  std::array<char, 48> value{};
+  if (len == name.size()) {
+    std::snprintf(value.data(), value.size(), "%zu characters or more", name.size());
+  } else {
+    std::snprintf(value.data(), value.size(), "a name with the character 0x%02X", static_cast<unsigned char>(*bad));
+  }
+  return concat({owner, ".name = ", value.data(), ": ", allowed});
+}
+
 }  // namespace
 
 JointName joint_name(std::string_view text) noexcept {
@@ -37,20 +53,16 @@ JointName joint_name_or_default(const JointName& name, std::size_t index) noexce
 }
 
 std::string validate_joint_name(const JointName& name, std::string_view joint) {
-  const std::size_t len = strnlen(name.data(), name.size());
-  const auto end = name.begin() + static_cast<std::ptrdiff_t>(len);
-  const auto bad = std::find_if(name.begin(), end, [](char c) { return c < 0x20 || c > 0x7E; });
-  if (len <= kMaxJointNameLength && bad == end) return {};
-  std::string value;
-  if (len > kMaxJointNameLength) {
-    value = "32 characters or more";
-  } else {
-    std::array<char, 48> b{};
-    std::snprintf(b.data(), b.size(), "a name with the character 0x%02X", static_cast<unsigned char>(*bad));
-    value = b.data();
-  }
-  return concat({joint, ".name = ", value, ": must be up to ", std::to_string(kMaxJointNameLength),
-                 " printable ASCII characters (it names the joint in messages; empty: \"joint <index>\")"});
+  return name_error(name, ' ', joint,
+                    concat({"must be up to ", std::to_string(kMaxJointNameLength),
+                            " printable ASCII characters (it names the joint in messages; empty: \"joint <index>\")"}));
+}
+
+std::string validate_bus_name(const BusName& name, std::string_view bus) {
+  return name_error(name, '!', bus,
+                    concat({"must be up to ", std::to_string(kMaxBusNameLength),
+                            " printable ASCII characters without spaces (it names the bus in messages and counters; "
+                            "empty: its index)"}));
 }
 
 std::string validate_joint_mapping(const JointMapping& m, MotorProtocol protocol, canid_t host_id,

@@ -619,8 +619,11 @@ TEST(CanArmConfig, ErrorsNameTheJointOrBusTheFieldTheValueAndTheRange) {
   c.buses[1].name = bus_name("can0");
   EXPECT_EQ(CanArm::validate(c), "buses[1] (can0).name = can0: already the name of buses[0] (it prefixes the bus's counters)");
   c.buses[1].name = bus_name("can 1");
-  EXPECT_EQ(CanArm::validate(c), "buses[1].name: must be up to 15 printable ASCII characters without spaces (it "
-                                 "names the bus in messages and counters; empty: its index)");
+  EXPECT_EQ(CanArm::validate(c), "buses[1].name = a name with the character 0x20: must be up to 15 printable ASCII "
+                                 "characters without spaces (it names the bus in messages and counters; empty: its "
+                                 "index)");
+  c.buses[1].name.fill('c');
+  EXPECT_EQ(CanArm::validate(c).rfind("buses[1].name = 16 characters or more: must be up to 15", 0), 0U);
   c = two_bus_config();
   c.buses[0].mit_host_id = 4096;
   EXPECT_EQ(CanArm::validate(c), "buses[0] (can0).mit_host_id = 4096: must be a standard ID 0..2047");

@@ -523,7 +523,7 @@ TEST(MitDriverNames, StatusesCarryTheArmIndexAndMessagesTheNamesAndTheBus) {
   c.arm_index = {3, 5};
   c.names[0] = joint_name("wrist");
   c.names[1] = joint_name("gripper");
-  c.bus_name = {'c', 'a', 'n', '1'};
+  c.bus_name = {'c', 'a', 'n', '1'};  // what CanArm sets on an arm of several buses
   Result<MitDrives> d = MitDrives::create(link.host(), c);
   ASSERT_TRUE(d.ok()) << d.error().message;
   MitDrives& drives = d.value();

@@ -20,10 +20,6 @@
 namespace sslbpinn::hal {
 
 inline constexpr std::size_t kMaxBuses = kMaxJoints;
-// A bus's name (e.g. its interface name): up to 15 printable characters without spaces, as
-// IFNAMSIZ allows. Empty means unnamed: the bus is then "<index>".
-inline constexpr std::size_t kMaxBusNameLength = 15;
-using BusName = std::array<char, kMaxBusNameLength + 1>;
 
 struct CanArmJoint {
   JointName name{};  // empty: "joint <index>"
@@ -33,7 +29,8 @@ struct CanArmJoint {
 };
 
 struct CanArmBus {
-  // Names the bus in messages and prefixes its counters when the arm has several buses.
+  // Names the bus in messages and prefixes its counters when the arm has several buses
+  // (empty: "<index>").
   BusName name{};
   canid_t mit_host_id{0};  // the MIT drives of this bus reply to this ID
 };

@@ -27,6 +27,11 @@ using JointName = std::array<char, kMaxJointNameLength + 1>;
 // `name`, or "joint <index>" when it is empty.
 [[nodiscard]] JointName joint_name_or_default(const JointName& name, std::size_t index) noexcept;
 
+// A bus's name (e.g. its interface name): up to 15 printable characters without spaces, as
+// IFNAMSIZ allows. Empty means unnamed: an arm names the bus by its index.
+inline constexpr std::size_t kMaxBusNameLength = 15;
+using BusName = std::array<char, kMaxBusNameLength + 1>;
+
 // How one joint maps onto one drive.
 //
 // Convention (motor side = what the drive reports and accepts, after its own gearbox):
@@ -54,6 +59,8 @@ struct JointMapping {
 // Empty when `name` is empty or holds up to kMaxJointNameLength printable ASCII characters; else
 // what is wrong, `joint` naming the joint ("joints[1]").
 [[nodiscard]] std::string validate_joint_name(const JointName& name, std::string_view joint);
+// The same for a bus's name (kMaxBusNameLength, no spaces), `bus` naming the bus ("buses[1]").
+[[nodiscard]] std::string validate_bus_name(const BusName& name, std::string_view bus);
 
 // The joints of one group and how messages name them.
 struct DriveGroupConfig {
@@ -68,7 +75,7 @@ struct DriveGroupConfig {
   std::uint32_t max_consecutive_tx_drops{3};
   // Set when the arm has several buses: messages about the bus itself (bus-off, a stuck TX queue)
   // then begin with it. Empty: they name no bus.
-  std::array<char, 16> bus_name{};
+  BusName bus_name{};
 
   DriveGroupConfig() noexcept;
 };
