@@ -26,7 +26,6 @@ add_library(sslbpinn_fw STATIC
   src/loop_stats.cpp
   src/rt_setup.cpp
   src/signal_guard.cpp
-  src/can_backend.cpp
   src/control_loop.cpp
   src/tick_csv.cpp
   src/telemetry_writer.cpp

@@ -11,7 +11,6 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "sslbpinn/firmware/can_backend.hpp"
 #include "sslbpinn/firmware/cli_checks.hpp"
 #include "sslbpinn/firmware/config_plan.hpp"
 #include "sslbpinn/firmware/control_loop.hpp"
@@ -132,26 +131,34 @@ int run_fw(int argc, char** argv) {
     return code;
 
   hal::MonotonicClock clock;
-  std::optional<hal::SocketCanBus> socket_bus;
+  // One socket per bus the joints are on, each receiving only its drives' identifiers.
+  const hal::CanArmConfig arm_config = can_arm_config(cfg);
+  std::vector<hal::SocketCanBus> sockets;
   std::unique_ptr<hal::JointActuators> backend;
   if (cfg.bus.is_sim()) {
     backend = make_sim_actuators(cfg, clock, cfg.weights.seed);
   } else {
-    std::array<canid_t, hal::MotorDriver::kMaxReplyIds> ids{};
-    const std::size_t n = hal::MotorDriver::expected_reply_ids(motor_driver_config(cfg), ids);
-    hal::Result<hal::SocketCanBus> opened =
-        hal::SocketCanBus::open(cfg.bus.interface, std::span<const canid_t>(ids.data(), n));
-    if (!opened) {
-      std::fprintf(stderr, "sslbpinn-fw: %s\n", opened.error().message.c_str());
-      return kExitRuntime;
+    const std::vector<ArmBus> buses = arm_buses(cfg);
+    sockets.reserve(buses.size());
+    for (std::size_t i = 0; i < buses.size(); ++i) {
+      std::array<canid_t, hal::CanArm::kMaxReplyIds> ids{};
+      const std::size_t n = hal::CanArm::expected_reply_ids(arm_config, i, ids);
+      hal::Result<hal::SocketCanBus> opened =
+          hal::SocketCanBus::open(buses[i].interface, std::span<const canid_t>(ids.data(), n));
+      if (!opened) {
+        std::fprintf(stderr, "sslbpinn-fw: %s\n", opened.error().message.c_str());
+        return kExitRuntime;
+      }
+      sockets.push_back(std::move(opened).value());
     }
-    socket_bus.emplace(std::move(opened).value());
-    hal::Result<std::unique_ptr<CanBackend>> cb = CanBackend::create(*socket_bus, cfg);
-    if (!cb) {
-      std::fprintf(stderr, "sslbpinn-fw: %s\n", cb.error().message.c_str());
+    std::vector<hal::CanBus*> bus_ptrs;
+    for (hal::SocketCanBus& s : sockets) bus_ptrs.push_back(&s);
+    hal::Result<std::unique_ptr<hal::CanArm>> arm = make_can_arm(bus_ptrs, cfg);
+    if (!arm) {
+      std::fprintf(stderr, "sslbpinn-fw: %s\n", arm.error().message.c_str());
       return kExitBadInput;
     }
-    backend = std::move(cb).value();
+    backend = std::move(arm).value();
   }
 
   std::unique_ptr<ControlLoop> loop = make_control_loop(cfg, *backend, clock);
@@ -182,10 +189,11 @@ int run_fw(int argc, char** argv) {
 
   // Every terminating signal now stops the arm through the loop, and a crash sends the stop frames
   // itself (signal_guard.hpp), until run_fw returns: a second signal does not cut the stop sequence
-  // short. Declared after socket_bus, so the crash stop is disarmed before the socket closes.
+  // short. Declared after the sockets, so the crash stop is disarmed before the socket closes.
   LoopRequests requests;
   SignalGuard signals(requests);
-  if (socket_bus) signals.add_crash_stop(socket_bus->native_handle(), hal::encode_stop_frames(motor_driver_config(cfg)).view());
+  for (std::size_t i = 0; i < sockets.size(); ++i)
+    signals.add_crash_stop(sockets[i].native_handle(), hal::encode_stop_frames(arm_config, i).view());
   std::fprintf(stderr, "sslbpinn-fw: %s\n", signals.summary().c_str());
 
   if (loop->enable()) loop->run(requests);

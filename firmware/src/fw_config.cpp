@@ -302,17 +302,7 @@ void validate(const FwConfig& c, const std::string& source) {
                               " %: lower loop.rate, raise " +
                               (load.interface == b.interface ? std::string("bus.bitrate") : "buses." + load.interface + ".bitrate") +
                               " or spread the joints over more buses");
-    for (std::size_t j = 1; j < c.joints.size(); ++j)
-      if (c.joints[j].protocol != c.joints[0].protocol)
-        throw ConfigError(source, "joints[" + std::to_string(j) + "].protocol",
-                          std::string(to_string(c.joints[j].protocol)),
-                          "the protocol of joints[0] (\"" + std::string(to_string(c.joints[0].protocol)) +
-                              "\"): the CAN backend drives one protocol");
-    const std::vector<ArmBus> buses = arm_buses(c);
-    if (buses.size() > 1)
-      throw ConfigError(source, "joints[" + std::to_string(buses[1].joints.front()) + "].bus",
-                        '"' + buses[1].interface + '"', "bus.interface (\"" + b.interface + "\"): the CAN backend drives one bus");
-    const std::string e = hal::MotorDriver::validate(motor_driver_config(c));
+    const std::string e = hal::CanArm::validate(can_arm_config(c));
     if (!e.empty()) throw ConfigError(source, "joints", "motor ids and mapping", e);
     check_joint_limits_against_drive(c, source);
   }
@@ -413,15 +403,22 @@ std::string load_line(const BusLoad& l, const FwConfig& c) {
   return head + describe(l, c);
 }
 
-hal::MotorDriverConfig motor_driver_config(const FwConfig& c) {
-  hal::MotorDriverConfig m;
-  m.protocol = c.joints[0].protocol;
+hal::CanArmConfig can_arm_config(const FwConfig& c) {
+  hal::CanArmConfig m;
+  const std::vector<ArmBus> buses = arm_buses(c);
   m.joint_count = c.joints.size();
-  m.mit_host_id = c.bus.host_id;
+  m.bus_count = std::max<std::size_t>(1, buses.size());
+  for (std::size_t i = 0; i < buses.size(); ++i) {
+    std::snprintf(m.buses[i].name.data(), m.buses[i].name.size(), "%s", buses[i].interface.c_str());
+    m.buses[i].mit_host_id = buses[i].host_id;
+    for (std::size_t j : buses[i].joints) m.joints[j].bus = i;
+  }
   m.max_consecutive_tx_drops = c.bus.max_consecutive_tx_drops;
   for (std::size_t j = 0; j < c.joints.size(); ++j) {
     const JointConfig& jc = c.joints[j];
-    hal::JointMapping& jm = m.joints[j];
+    m.joints[j].name = hal::joint_name(jc.name);
+    m.joints[j].protocol = jc.protocol;
+    hal::JointMapping& jm = m.joints[j].mapping;
     jm.motor_id = jc.motor_id;
     jm.sign = jc.sign;
     jm.gear_ratio = jc.gear_ratio;
@@ -430,6 +427,17 @@ hal::MotorDriverConfig motor_driver_config(const FwConfig& c) {
     jm.mit_limits = jc.limits;
   }
   return m;
+}
+
+hal::Result<std::unique_ptr<hal::CanArm>> make_can_arm(std::span<hal::CanBus* const> buses, const FwConfig& c) {
+  hal::Result<hal::CanArm> a = hal::CanArm::create(buses, can_arm_config(c));
+  if (!a) return a.error();
+  return std::make_unique<hal::CanArm>(std::move(a).value());
+}
+
+hal::Result<std::unique_ptr<hal::CanArm>> make_can_arm(hal::CanBus& bus, const FwConfig& c) {
+  hal::CanBus* const buses[] = {&bus};
+  return make_can_arm(buses, c);
 }
 
 }  // namespace sslbpinn::firmware

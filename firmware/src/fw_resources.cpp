@@ -24,11 +24,12 @@ int FwResources::claim(const FwConfig& cfg, const FwOutputFlags& flags, const st
       if (!o.path.empty())
         outputs_.push_back(OutputClaim::claim(o.path, o.flag ? o.flag_name : o.key,
                                               o.flag || config_file.empty() ? "command line" : config_file, o.kind));
-    if (!cfg.bus.is_sim()) {
+    for (const ArmBus& b : arm_buses(cfg)) {
       try {
-        bus_ = ProcessLock::acquire(ProcessLock::can_interface_name(cfg.bus.interface));
+        buses_.push_back(ProcessLock::acquire(ProcessLock::can_interface_name(b.interface)));
       } catch (const LockBusy& e) {
-        throw LockBusy(e.holder(), e.program(), "bus.interface " + cfg.bus.interface);
+        throw LockBusy(e.holder(), e.program(),
+                       (b.interface == cfg.bus.interface ? "bus.interface " : "bus ") + b.interface);
       }
     }
   } catch (const ConfigError& e) {

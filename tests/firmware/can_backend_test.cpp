@@ -1,6 +1,6 @@
 // CanBackend over an in-process VirtualCanLink with the simulated drives (CanPlant): tracking, then the plant
 // goes silent; in lock step, drive faults, saturated and late feedback, and the re-enable after a bus-off.
-#include "sslbpinn/firmware/can_backend.hpp"
+#include "sslbpinn/hal/can_arm.hpp"
 
 #include <gtest/gtest.h>
 
@@ -52,7 +52,7 @@ TEST(CanBackend, PlantGoesSilentSafeStopWithinFiveTicks) {
     }
   });
 
-  hal::Result<std::unique_ptr<fw::CanBackend>> backend = fw::CanBackend::create(link.host(), cfg);
+  hal::Result<std::unique_ptr<hal::CanArm>> backend = fw::make_can_arm(link.host(), cfg);
   ASSERT_TRUE(backend.ok()) << backend.error().message;
   hal::MonotonicClock clock;
   auto loop = fw::make_control_loop(cfg, *backend.value(), clock);
@@ -252,7 +252,7 @@ struct LockstepRig {
       : cfg(config), plant(tap, plant_config) {
     EXPECT_EQ(sim::validate(plant_config), "");
     bus.attach(plant);
-    hal::Result<std::unique_ptr<fw::CanBackend>> b = fw::CanBackend::create(bus, cfg);
+    hal::Result<std::unique_ptr<hal::CanArm>> b = fw::make_can_arm(bus, cfg);
     EXPECT_TRUE(b.ok()) << b.error().message;
     backend = std::move(b).value();
     loop = fw::make_control_loop(cfg, *backend, clock);
@@ -292,7 +292,7 @@ struct LockstepRig {
   DeviceTap tap{link.device(), clock};
   LockstepBus bus{link.host(), clock, tap};
   sim::CanPlant plant;
-  std::unique_ptr<fw::CanBackend> backend;
+  std::unique_ptr<hal::CanArm> backend;
   std::unique_ptr<fw::ControlLoop> loop;
   fw::LoopRequests rq;
   std::vector<fw::TickRecord> records;
@@ -338,7 +338,7 @@ TEST(CanBackendLockstep, MitDriveFaultStopsNamingJointMotorAndCodeThenZeroTorque
   EXPECT_EQ(stop->tick, 201);
   EXPECT_EQ(stop->reason, fw::StopReason::drive_fault);
   EXPECT_EQ(stop->joint, 1);
-  EXPECT_EQ(stop->text(), "joint 1 (motor id 2): drive reports error code 0x05");
+  EXPECT_EQ(stop->text(), "elbow (joint 1, motor id 2): drive reports error code 0x05");
   EXPECT_EQ(rig.loop->tick_count(), 202);
   // 2 enter motor mode, 2 commands per tick, 2 exit motor mode.
   EXPECT_EQ(rig.bus.sent.size(), 2U + 2U * 202U + 2U);
@@ -371,7 +371,7 @@ TEST(CanBackendLockstep, OdriveAxisErrorStopsNamingJointNodeErrorAndStateThenZer
   // 200 (201 ms) is the first after the fault at 200 ms; tick 201 reads it.
   EXPECT_EQ(stop->tick, 201);
   EXPECT_EQ(stop->joint, 0);
-  EXPECT_EQ(stop->text(), "joint 0 (node 1): axis_error 0x02000000, axis state 1 (idle) while running");
+  EXPECT_EQ(stop->text(), "shoulder (joint 0, node 1): axis_error 0x02000000, axis state 1 (idle) while running");
   EXPECT_EQ(rig.loop->tick_count(), 202);
   // Clear_Errors, Set_Controller_Mode, Set_Axis_State per axis; 2 torques per tick; 2 idle requests.
   EXPECT_EQ(rig.bus.sent.size(), 6U + 2U * 202U + 2U);
@@ -476,8 +476,8 @@ TEST(CanBackendLockstep, ReenableAfterABusOffThatRecoveredRunsOnOnlyOnceTheBusIs
   // bus-off of its zero-torque write; the drives could not confirm the disable.
   EXPECT_EQ(seen[2], "203 running->safe-stop stale feedback: shoulder: no fresh feedback for 4 ticks (limit 3)");
   EXPECT_EQ(seen[3],
-            "204 safe-stop->safe-stop stale feedback: disable not confirmed (joint 0 (id 1): the bus refused frame "
-            "0x001): the drives are unreachable");
+            "204 safe-stop->safe-stop stale feedback: disable not confirmed (shoulder (joint 0, motor id 1): the bus "
+            "refused frame 0x001): the drives are unreachable");
   // Re-enable with the bus at error-warning: the drives answer, but the latched fault stays.
   EXPECT_EQ(seen[4], "351 safe-stop->enabling none: re-enable requested after stale feedback");
   EXPECT_EQ(seen[5],
@@ -500,7 +500,7 @@ TEST(CanBackendLockstep, ReenableAfterABusOffThatRecoveredRunsOnOnlyOnceTheBusIs
 TEST(CanBackend, EveryErrorFrameClassReachesTheBackendCounters) {
   sim::VirtualCanLink link;
   fw::FwConfig cfg = lockstep_config(hal::MotorProtocol::mit, 1.0);
-  hal::Result<std::unique_ptr<fw::CanBackend>> b = fw::CanBackend::create(link.host(), cfg);
+  hal::Result<std::unique_ptr<hal::CanArm>> b = fw::make_can_arm(link.host(), cfg);
   ASSERT_TRUE(b.ok()) << b.error().message;
   const std::uint8_t stuff[CAN_ERR_DLC] = {0, 0, CAN_ERR_PROT_STUFF, CAN_ERR_PROT_LOC_DATA};
   const std::uint8_t trx[CAN_ERR_DLC] = {0, 0, 0, 0, CAN_ERR_TRX_CANH_NO_WIRE};

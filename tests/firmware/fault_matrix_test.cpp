@@ -13,7 +13,7 @@
 #include <random>
 #include <string>
 
-#include "sslbpinn/firmware/can_backend.hpp"
+#include "sslbpinn/hal/can_arm.hpp"
 #include "sslbpinn/firmware/control_loop.hpp"
 #include "sslbpinn/hal/mit_codec.hpp"
 #include "sslbpinn/hal/odrive_codec.hpp"
@@ -33,7 +33,7 @@ constexpr std::int64_t kComputeNs = 50'000;  // from the end of a read to the co
 // The loop's backend with a tick counter the taps can read, and the host's sends per tick.
 class CountingBackend final : public sslbpinn::testing::ForwardingActuators {
  public:
-  CountingBackend(fw::CanBackend& inner, rig::RigBus& bus, rig::VirtualClock& clock)
+  CountingBackend(hal::CanArm& inner, rig::RigBus& bus, rig::VirtualClock& clock)
       : ForwardingActuators(inner), inner_(&inner), bus_(&bus), clock_(&clock) {}
   hal::ActuatorStatus read_until(std::int64_t d) noexcept override {
     ++tick;
@@ -57,7 +57,7 @@ class CountingBackend final : public sslbpinn::testing::ForwardingActuators {
   std::function<void(std::int64_t tick)> on_tick;
 
  private:
-  fw::CanBackend* inner_;
+  hal::CanArm* inner_;
   rig::RigBus* bus_;
   rig::VirtualClock* clock_;
 };
@@ -70,7 +70,7 @@ struct Rig {
   rig::VirtualClock clock;
   rig::RigBus bus{link, clock};
   std::optional<sim::CanPlant> plant;
-  std::unique_ptr<fw::CanBackend> can;
+  std::unique_ptr<hal::CanArm> can;
   std::unique_ptr<CountingBackend> backend;
   std::unique_ptr<fw::ControlLoop> loop;
   std::vector<fw::TickRecord> records;
@@ -96,7 +96,7 @@ struct Rig {
     ASSERT_EQ(sim::validate(pc), "");
     plant.emplace(link.device(), pc);
     bus.attach(&*plant);
-    hal::Result<std::unique_ptr<fw::CanBackend>> b = fw::CanBackend::create(bus, cfg);
+    hal::Result<std::unique_ptr<hal::CanArm>> b = fw::make_can_arm(bus, cfg);
     ASSERT_TRUE(b.ok()) << b.error().message;
     can = std::move(b).value();
     backend = std::make_unique<CountingBackend>(*can, bus, clock);
@@ -454,7 +454,7 @@ TEST(FaultMatrix, MitDriveFaultStopsNamingTheJointAndCode) {
   r.pc.drive_fault_code = 0x05;
   r.run();
   expect_stop(r, fw::StopReason::drive_fault, tick_of_plant_time(r, 0.5), 1,
-              "joint 1 (motor id 2): drive reports error code 0x05");
+              "elbow (joint 1, motor id 2): drive reports error code 0x05");
   EXPECT_EQ(r.loop->supervisor().last_transition().reason, fw::StopReason::drive_fault);
 }
 
@@ -464,7 +464,7 @@ TEST(FaultMatrix, OdriveAxisErrorStopsNamingTheJointAndCode) {
   r.pc.drive_fault_joint = 0;
   r.pc.drive_fault_code = 0x40;
   r.run();
-  expect_stop(r, fw::StopReason::drive_fault, tick_of_plant_time(r, 0.5), 1, "joint 0 (node 1): axis_error 0x00000040");
+  expect_stop(r, fw::StopReason::drive_fault, tick_of_plant_time(r, 0.5), 1, "shoulder (joint 0, node 1): axis_error 0x00000040");
 }
 
 // ---- the process -----------------------------------------------------------------------------

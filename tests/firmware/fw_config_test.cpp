@@ -44,8 +44,8 @@ TEST(FwConfig, ExampleFilesParse) {
   EXPECT_EQ(od.joints[0].protocol, sslbpinn::hal::MotorProtocol::odrive);
   EXPECT_EQ(od.joints[1].sign, -1.0);
   EXPECT_EQ(od.safety.on_safe_stop, fw::OnSafeStop::hold);
-  const sslbpinn::hal::MotorDriverConfig m = fw::motor_driver_config(od);
-  EXPECT_DOUBLE_EQ(m.joints[0].torque_max, 15.0 / 9.0);
+  const sslbpinn::hal::CanArmConfig m = fw::can_arm_config(od);
+  EXPECT_DOUBLE_EQ(m.joints[0].mapping.torque_max, 15.0 / 9.0);
 }
 
 TEST(FwConfig, ControllerTablesUseTheSimParser) {
@@ -251,7 +251,7 @@ TEST(JointLimits, TorqueLimitBeyondWhatTheDriveCanBeCommandedIsRefused) {
   const fw::FwConfig c = fw::parse_fw_config(can_joints(gear9 + "torque_max = 162.0\n"), "ok.toml");
   EXPECT_DOUBLE_EQ(fw::commandable_torque(c.joints[0]), 162.0);
   // The driver's own limit is then exactly the drive's range: nothing is clamped below torque_max.
-  EXPECT_DOUBLE_EQ(fw::motor_driver_config(c).joints[0].torque_max, 18.0);
+  EXPECT_DOUBLE_EQ(fw::can_arm_config(c).joints[0].mapping.torque_max, 18.0);
   // An AK70-10 gives 25 N m.
   EXPECT_NO_THROW((void)fw::parse_fw_config(can_joints("limits = \"AK70-10\"\ntorque_max = 25.0\n"), "ok.toml"));
   expect_refused(can_joints("limits = \"AK70-10\"\ntorque_max = 25.5\n"), "joints[0].torque_max", "25.5",
@@ -370,9 +370,12 @@ TEST(FwConfig, SevenMitJointsOverloadOneBusAndFitOnThree) {
   EXPECT_DOUBLE_EQ(loads[2].load, 0.5);
   const std::vector<fw::ArmBus> buses = fw::arm_buses(c);
   EXPECT_EQ(buses[2].joints, (std::vector<std::size_t>{5, 6}));
-  // The load passes; this version's CAN side then refuses the second bus, naming its first joint.
-  const fw::ConfigError more = refused(three);
-  EXPECT_EQ(more.key(), "joints[3].bus");
+  EXPECT_NO_THROW(fw::validate(c, "three.toml"));
+  const sslbpinn::hal::CanArmConfig arm = fw::can_arm_config(c);
+  EXPECT_EQ(arm.bus_count, 3u);
+  EXPECT_EQ(arm.joints[4].bus, 1u);
+  EXPECT_EQ(arm.joints[6].bus, 2u);
+  EXPECT_STREQ(arm.buses[2].name.data(), "can2");
   // A [buses.X] no joint is on is a mistake, not a default.
   const fw::ConfigError unused = refused(seven_mit([](int j) { return j < 4 ? std::string() : "can1"; }));
   EXPECT_EQ(unused.key(), "buses.can2");

@@ -24,6 +24,8 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -32,7 +34,7 @@
 #include "sslbpinn/firmware/controller_toml.hpp"
 #include "sslbpinn/firmware/value_range.hpp"
 #include "sslbpinn/hal/mit_codec.hpp"
-#include "sslbpinn/hal/motor_driver.hpp"
+#include "sslbpinn/hal/can_arm.hpp"
 
 namespace sslbpinn::firmware {
 
@@ -180,8 +182,14 @@ struct BusLoad {
 // "bus vcan0: load 50.0 % (limit 80 %): " then describe(): the line the start and the plan print.
 [[nodiscard]] std::string load_line(const BusLoad& l, const FwConfig& c);
 
-// The motor driver's view of the joints (CAN backends).
-[[nodiscard]] hal::MotorDriverConfig motor_driver_config(const FwConfig& c);
+// The joints as hal::CanArm drives them (CAN backends): both on bus 0, named as configured.
+[[nodiscard]] hal::CanArmConfig can_arm_config(const FwConfig& c);
+// The arm's drives on `buses`, one per arm_buses(c) entry and in that order (each must outlive
+// the arm). Fails with the arm's message.
+[[nodiscard]] hal::Result<std::unique_ptr<hal::CanArm>> make_can_arm(std::span<hal::CanBus* const> buses,
+                                                                     const FwConfig& c);
+// One bus for every joint.
+[[nodiscard]] hal::Result<std::unique_ptr<hal::CanArm>> make_can_arm(hal::CanBus& bus, const FwConfig& c);
 
 [[nodiscard]] std::string_view to_string(hal::MotorProtocol p) noexcept;
 [[nodiscard]] std::string_view to_string(OnSafeStop s) noexcept;

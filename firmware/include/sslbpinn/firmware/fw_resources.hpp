@@ -27,7 +27,7 @@ class FwResources {
   int claim(const FwConfig& cfg, const FwOutputFlags& flags, const std::string& config_file, std::FILE* log);
 
  private:
-  ProcessLock bus_;
+  std::vector<ProcessLock> buses_;  // every CAN interface the joints are on
   std::vector<OutputClaim> outputs_;
 };
 

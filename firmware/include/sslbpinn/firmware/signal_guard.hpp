@@ -44,7 +44,7 @@ enum class SignalRole : std::uint8_t {
 
 class SignalGuard {
  public:
-  static constexpr std::size_t kMaxCrashSockets = 4;
+  static constexpr std::size_t kMaxCrashSockets = 8;  // one per bus (hal::kMaxJoints)
   static constexpr std::size_t kMaxCrashFrames = 16;
 
   // Installs the handlers (sigaction) and the alternate signal stack of the calling thread.

@@ -15,7 +15,7 @@
 #include "sslbpinn/hal/can_bus.hpp"
 #include "sslbpinn/hal/joint_actuators.hpp"
 #include "sslbpinn/hal/mit_codec.hpp"
-#include "sslbpinn/hal/motor_driver.hpp"
+#include "sslbpinn/hal/motor_protocol.hpp"
 #include "sslbpinn/sim_hal/arm_model.hpp"
 #include "sslbpinn/sim_hal/arm_simulation.hpp"
 #include "sslbpinn/sim_hal/mit_motor_emulator.hpp"
