@@ -441,18 +441,27 @@ void CanPlant::service(std::int64_t now_ns) noexcept {
     t0_ns_ = now_ns;
     next_idle_ns_ = now_ns;
   }
-  std::array<hal::ReceivedFrame, 32> rx{};
-  // Bus by bus: in real time a frame on a later bus stamped before one on an earlier bus is still
-  // integrated up to its own stamp at the latest, never past now_ns.
-  for (std::size_t b = 0; b < cfg_.bus_count; ++b) {
-    for (int batch = 0; batch < 64; ++batch) {
-      const std::size_t n = buses_[b]->receive(rx);
-      for (std::size_t k = 0; k < n; ++k) {
-        if (!cfg_.lockstep) advance_realtime(rx[k].rx_time_ns > 0 ? std::min(rx[k].rx_time_ns, now_ns) : now_ns);
-        handle(rx[k].frame, b, now_ns);
-        if (cfg_.lockstep) timed_faults(now_ns);
-      }
-      if (n < rx.size()) break;
+  // The buses' frames in the order they were received (their stamps), not bus by bus: a host
+  // that sends a round on each bus must not find its next round on one bus taken before this round
+  // on another (a lock-step round would see a joint's command twice).
+  std::array<std::array<hal::ReceivedFrame, 32>, CanPlantConfig::kMaxBuses> rx{};
+  std::array<std::size_t, CanPlantConfig::kMaxBuses> count{}, next{};
+  for (int batch = 0; batch < 64; ++batch) {
+    std::size_t total = 0;
+    for (std::size_t b = 0; b < cfg_.bus_count; ++b) {
+      count[b] = buses_[b]->receive(rx[b]);
+      next[b] = 0;
+      total += count[b];
+    }
+    if (total == 0) break;
+    for (std::size_t k = 0; k < total; ++k) {
+      std::size_t b = CanPlantConfig::kMaxBuses;
+      for (std::size_t c = 0; c < cfg_.bus_count; ++c)
+        if (next[c] < count[c] && (b == CanPlantConfig::kMaxBuses || rx[c][next[c]].rx_time_ns < rx[b][next[b]].rx_time_ns)) b = c;
+      const hal::ReceivedFrame& f = rx[b][next[b]++];
+      if (!cfg_.lockstep) advance_realtime(f.rx_time_ns > 0 ? std::min(f.rx_time_ns, now_ns) : now_ns);
+      handle(f.frame, b, now_ns);
+      if (cfg_.lockstep) timed_faults(now_ns);
     }
   }
   if (cfg_.lockstep) {

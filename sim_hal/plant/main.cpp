@@ -175,9 +175,11 @@ int main(int argc, char** argv) {
       ->delimiter(',')
       ->expected(1, static_cast<int>(kMaxBuses))
       ->check(integer_in(0, 0x7FF));
-  app.add_option("--planar-links", planar_spec,
+  std::vector<std::string> planar_specs;
+  app.add_option("--planar-links", planar_specs,
                  "an N-link planar arm instead of the two-link arm: \"m,l,com,I,viscous,coulomb;...\" per link "
-                 "from the base out, one per joint [kg, m, m, kg m^2, N m s, N m]")
+                 "from the base out, one per joint [kg, m, m, kg m^2, N m s, N m]; may be repeated, the links of "
+                 "each in turn")
       ->check(CLI::Validator(
           [](std::string& s) { return s.empty() ? std::string("\"\"; allowed: one or more links") : std::string(); },
           "LINKS"));
@@ -232,6 +234,7 @@ int main(int argc, char** argv) {
   sim::CanPlantConfig cfg;
   try {
     app.parse(argc, argv);
+    for (const std::string& links : planar_specs) planar_spec += (planar_spec.empty() ? "" : ";") + links;
     cfg.joint_count = joint_specs.empty() ? 2 : joint_specs.size();
     // In CLI11's words, as for the flags whose count is fixed.
     if (joint_specs.size() > kMaxJoints) {

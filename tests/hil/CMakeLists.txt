@@ -164,42 +164,6 @@ if(TARGET sslbpinn_can_plant)
   sslbpinn_warnings(hil_sslbpinn_plant)
   sslbpinn_hil_static(hil_sslbpinn_plant)
 
-  add_executable(hil_driver hil_driver.cpp)
-  set_target_properties(hil_driver PROPERTIES OUTPUT_NAME sslbpinn-hil-driver)
-  target_link_libraries(hil_driver PRIVATE hil_portable CLI11::CLI11)
-  sslbpinn_warnings(hil_driver)
-  sslbpinn_hil_static(hil_driver)
-
-  add_executable(hil_tracking_check hil_tracking_check.cpp)
-  target_include_directories(hil_tracking_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(hil_tracking_check PRIVATE sslbpinn_hal sslbpinn_sim_hal)
-  sslbpinn_warnings(hil_tracking_check)
-
-  # 10 s of the paper's trajectory at 1 kHz, lock step, MIT and ODrive; then the plant going
-  # silent at 0.5 s of a 1 s run (stale joints, missing replies counted). Virtual time with
-  # 2 ns per guest instruction: at the default 8 ns a controller tick plus the plant's round
-  # does not fit in 1 ms of guest time.
-  foreach(proto mit odrive)
-    sslbpinn_add_hil_test(tracking_${proto}
-      GUEST_SCRIPT hil_tracking.sh
-      BINS hil_sslbpinn_plant hil_driver
-      ARGS ${proto} 10
-      ICOUNT_SHIFT 1
-      CHECK hil_tracking_check --protocol ${proto})
-  endforeach()
-  sslbpinn_add_hil_test(tracking_mit_stop_after
-    GUEST_SCRIPT hil_tracking.sh
-    BINS hil_sslbpinn_plant hil_driver
-    ARGS mit 1 --stop-after-s 0.5
-    ICOUNT_SHIFT 1
-    CHECK hil_tracking_check --protocol mit --stop-after-s 0.5)
-  # A bus-off error frame from the plant at 0.2 s: the driver stops commanding.
-  sslbpinn_add_hil_test(tracking_mit_bus_off
-    GUEST_SCRIPT hil_tracking.sh
-    BINS hil_sslbpinn_plant hil_driver
-    ARGS mit 0.5 --error-frame-at-s 0.2
-    ICOUNT_SHIFT 1
-    CHECK hil_tracking_check --protocol mit --error-frame-at-s 0.2)
 endif()
 
 # ------------------------------------------------------------------ the firmware end to end
@@ -253,6 +217,41 @@ if(TARGET hil_portable AND TARGET sslbpinn_fw)
   else()
     message(STATUS "hil.fw_bus_off_unit*: skipped (no static libseccomp: apt-get install libseccomp-dev)")
   endif()
+
+  add_executable(hil_fw_tracking_check hil_fw_tracking_check.cpp)
+  target_include_directories(hil_fw_tracking_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(hil_fw_tracking_check PRIVATE sslbpinn_fw nlohmann_json::nlohmann_json)
+  sslbpinn_warnings(hil_fw_tracking_check)
+
+  # sslbpinn-fw tracking the paper's trajectory over vcan against sslbpinn-plant in lock step, one
+  # test per arm: <test name> <config> <buses> <sslbpinn-plant options>. Virtual time with 2 ns per
+  # guest instruction: at the default 8 ns a tick plus the plant's round does not fit in 1 ms.
+  set(_hil_cfg ${CMAKE_CURRENT_SOURCE_DIR}/config)
+  # The links of the configurations' [plant], one --planar-links each (a ';' would split the list).
+  set(_planar3 "--planar-links|6,0.6,0.3,0.25,5,0|--planar-links|4,0.5,0.25,0.12,2,0|--planar-links|2.5,0.4,0.2,0.08,1,0")
+  set(_planar4 "--planar-links|6,0.6,0.3,0.25,5,0|--planar-links|4.5,0.5,0.25,0.15,3,0|--planar-links|3,0.45,0.22,0.1,2,0|--planar-links|2,0.4,0.2,0.06,1,0")
+  set(_tracking
+    "mit|fw-hil-mit.toml|1|--protocol|mit"
+    "odrive|fw-hil-odrive.toml|1|--protocol|odrive"
+    "three_mit|fw-hil-3mit.toml|1|--joint|mit:0:1|--joint|mit:0:2|--joint|mit:0:3|${_planar3}|--q0|0.4,-0.3,0.2"
+    "four_two_buses|fw-hil-4-two-buses.toml|2|--joint|mit:0:1|--joint|mit:0:2|--joint|mit:1:3|--joint|odrive:1:4|${_planar4}|--q0|0.4,-0.3,0.2,-0.1")
+  foreach(t IN LISTS _tracking)
+    string(REPLACE "|" ";" t "${t}")
+    list(POP_FRONT t name config buses)
+    # Four links cost the plant four times three links' integration: at 1 ns per instruction its
+    # round fits the read deadline.
+    set(_shift 1)
+    if(name STREQUAL "four_two_buses")
+      set(_shift 0)
+    endif()
+    sslbpinn_add_hil_test(tracking_${name}
+      GUEST_SCRIPT hil_fw_tracking.sh
+      BINS hil_sslbpinn_plant hil_sslbpinn_fw
+      DATA ${_hil_cfg}/${config}
+      ARGS ${config} ${buses} 5 ${t}
+      ICOUNT_SHIFT ${_shift}
+      CHECK hil_fw_tracking_check --seconds 5)
+  endforeach()
 
   add_executable(hil_fw_check hil_fw_check.cpp)
   target_include_directories(hil_fw_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

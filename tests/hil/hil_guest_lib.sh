@@ -24,25 +24,28 @@ hil_wait_receivers() {
   done
 }
 
-# hil_candump_start FILE [--errors] [candump options]: record every frame on $HIL_IFACE in
+# hil_candump_start FILE [--errors] [candump options]: record every frame on $HIL_IFACE (or
+# $HIL_CANDUMP_IFACE when set: call it once per bus to record several) in
 # candump -L format (-d: socket drops are reported as DROPCOUNT lines, which a log parser
 # rejects); --errors records error frames too. Returns once candump's socket is bound, so no
 # frame sent afterwards is missed.
 hil_candump_start() {
   _hil_file=$1
   shift
-  _hil_spec=$HIL_IFACE
+  _hil_if=${HIL_CANDUMP_IFACE:-$HIL_IFACE}
+  _hil_spec=$_hil_if
   if [ "${1:-}" = --errors ]; then
-    _hil_spec="$HIL_IFACE,0:0,#FFFFFFFF"  # all data frames and every error class
+    _hil_spec="$_hil_if,0:0,#FFFFFFFF"  # all data frames and every error class
     shift
   fi
-  _hil_before=$(hil_receivers "$HIL_IFACE")
+  _hil_before=$(hil_receivers "$_hil_if")
   if [ "$(id -u)" = 0 ]; then
     set -- -r 8388608 "$@"  # a big receive buffer (SO_RCVBUFFORCE needs CAP_NET_ADMIN)
   fi
   candump -L -d "$@" "$_hil_spec" >"$_hil_file" &
   HIL_CANDUMP_PID=$!
-  if ! hil_wait_receivers "$HIL_IFACE" $((_hil_before + 1)) 10; then
+  HIL_CANDUMP_PIDS="${HIL_CANDUMP_PIDS:-} $HIL_CANDUMP_PID"
+  if ! hil_wait_receivers "$_hil_if" $((_hil_before + 1)) 10; then
     kill "$HIL_CANDUMP_PID" 2>/dev/null
     HIL_CANDUMP_PID=
     echo "[hil] candump did not start" >&2
@@ -54,17 +57,20 @@ hil_candump_start() {
 # asleep in select(), which it only is with an empty queue), then stop it with SIGINT (it
 # flushes its output on exit) and wait for it. Call it after the traffic has ended.
 hil_candump_stop() {
-  [ -n "${HIL_CANDUMP_PID:-}" ] || return 0
+  for _hil_pid in ${HIL_CANDUMP_PIDS:-}; do hil_candump_stop_one "$_hil_pid"; done
+  HIL_CANDUMP_PIDS=
+  HIL_CANDUMP_PID=
+}
+hil_candump_stop_one() {
   sleep 0.05
   _hil_i=0
   _hil_idle=0
   while [ "$_hil_i" -lt 500 ] && [ "$_hil_idle" -lt 3 ]; do
-    _hil_state=$(cut -d' ' -f3 "/proc/$HIL_CANDUMP_PID/stat" 2>/dev/null) || break
+    _hil_state=$(cut -d' ' -f3 "/proc/$1/stat" 2>/dev/null) || break
     if [ "$_hil_state" = S ]; then _hil_idle=$((_hil_idle + 1)); else _hil_idle=0; fi
     _hil_i=$((_hil_i + 1))
     sleep 0.01
   done
-  kill -INT "$HIL_CANDUMP_PID" 2>/dev/null || true
-  wait "$HIL_CANDUMP_PID" 2>/dev/null || true
-  HIL_CANDUMP_PID=
+  kill -INT "$1" 2>/dev/null || true
+  wait "$1" 2>/dev/null || true
 }

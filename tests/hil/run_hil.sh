@@ -148,7 +148,10 @@ else
   (
     cd "$STAGE/work"
     for e in "${GENVS[@]}"; do export "${e?}"; done
-    export HIL_IFACE=$NATIVE_IFACE HIL_BIN=$STAGE/bin HIL_DATA=$STAGE/data HIL_OUT=$OUT \
+    # A second bus for the multi-bus tests: $SSLBPINN_HIL_IFACE2, else vcan1 if it is a usable vcan.
+    HIL_IFACE2=${SSLBPINN_HIL_IFACE2:-}
+    [ -n "$HIL_IFACE2" ] || { is_usable_vcan vcan1 && [ "$NATIVE_IFACE" != vcan1 ] && HIL_IFACE2=vcan1; } || true
+    export HIL_IFACE=$NATIVE_IFACE HIL_IFACE2 HIL_BIN=$STAGE/bin HIL_DATA=$STAGE/data HIL_OUT=$OUT \
            HIL_LIB=$HERE/hil_guest_lib.sh HIL_MODE=native PATH=$STAGE/bin:$PATH
     exec timeout -k 5 "$TIMEOUT" sh "$GUEST_ABS" "${GARGS[@]}"
   ) </dev/null 2>&1 | tee "$OUT/guest.log"
