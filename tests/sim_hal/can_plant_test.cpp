@@ -14,7 +14,6 @@
 
 #include <gtest/gtest.h>
 
-#include "hil_reference.hpp"
 #include "sslbpinn/hal/clock.hpp"
 #include "sslbpinn/hal/mit_codec.hpp"
 #include "sslbpinn/hal/can_arm.hpp"
@@ -22,6 +21,8 @@
 #include "sslbpinn/sim_hal/arm_simulation.hpp"
 #include "sslbpinn/sim_hal/can_plant.hpp"
 #include "sslbpinn/sim_hal/measurement_noise.hpp"
+#include "sslbpinn/sim_hal/rigid_body_sim.hpp"
+#include "sslbpinn/sim_hal/two_link_arm.hpp"
 #include "sslbpinn/sim_hal/virtual_can_bus.hpp"
 
 namespace {
@@ -190,9 +191,16 @@ TEST(CanPlant, LockstepMitRepliesOnceAfterIntegratingTheRound) {
   }
 }
 
-// Tick k: controller step on the feedback (the state at t_k), write, plant integrates, read.
+// Tick k: read the feedback (the state after k rounds), write torques scripted from k, the plant
+// integrates the round. (The closed loop over CanPlant is the firmware's: tests/firmware.)
+core::Vec<2> scripted_torque(std::size_t k) {
+  const double t = static_cast<double>(k) * 1e-3;
+  return {12.0 * std::sin(2.0 * t) + 4.0, 3.0 * std::cos(3.0 * t)};
+}
+
 struct LoopResult {
-  std::vector<core::Vec<2>> q;
+  std::vector<core::Vec<2>> q, qd;
+  std::vector<core::Vec<2>> decoded;  // the torques the drives applied in each round
   std::uint64_t missing{0};
   hal::ActuatorCounters counters;  // since the driver was created
   // The lock-step ticks' share: enable() runs on real time, and how many idle-feedback periods
@@ -205,19 +213,18 @@ LoopResult run_loop(MotorProtocol p, const sim::CanPlantConfig& pc, std::size_t 
   rig.enable();
   EXPECT_TRUE(rig.driver.enabled());
   const hal::ActuatorCounters at_enable = rig.driver.counters();
-  hil::Controller2 ctl;
-  ctl.reset(hil::seeded_weights(0));
-  const core::PaperTrajectory<2> traj;
   LoopResult out;
   for (std::size_t k = 0; k < ticks; ++k) {
     const core::Vec<2> q(rig.driver.feedback(0).position, rig.driver.feedback(1).position);
     const core::Vec<2> qd(rig.driver.feedback(0).velocity, rig.driver.feedback(1).velocity);
     out.q.push_back(q);
-    const core::Vec<2> tau = ctl.step({q, qd}, traj.sample(static_cast<double>(k) * 1e-3), 1e-3);
+    out.qd.push_back(qd);
+    const core::Vec<2> tau = scripted_torque(k);
     (void)rig.driver.command_torque(std::span<const double>(tau.data(), 2));
     (void)rig.driver.write();
     rig.now += 1'000'000;
     rig.serve();
+    out.decoded.push_back(vec2(rig.plant.last_torque()));
     if (!rig.driver.read_until(0).ok()) ++out.missing;
   }
   out.counters = rig.driver.counters();
@@ -228,7 +235,7 @@ LoopResult run_loop(MotorProtocol p, const sim::CanPlantConfig& pc, std::size_t 
 
 class LockstepLoop : public ::testing::TestWithParam<MotorProtocol> {};
 
-TEST_P(LockstepLoop, IsDeterministicAndTracksLikeTheInProcessLoop) {
+TEST_P(LockstepLoop, IsDeterministicAndIsTheArmIntegratedRoundByRound) {
   constexpr std::size_t kTicks = 3000;
   const sim::CanPlantConfig pc = plant_config(GetParam(), true);
   const LoopResult a = run_loop(GetParam(), pc, kTicks);
@@ -241,12 +248,22 @@ TEST_P(LockstepLoop, IsDeterministicAndTracksLikeTheInProcessLoop) {
   EXPECT_EQ(a.counters.wrong_id + a.counters.malformed + a.counters.unknown_motor, 0U);
   ASSERT_EQ(a.q.size(), b.q.size());
   for (std::size_t k = 0; k < a.q.size(); ++k) ASSERT_EQ(a.q[k], b.q[k]) << "tick " << k;
-  const hil::ReferenceRun ref = hil::in_process_reference(hil::seeded_weights(0), kTicks, 1e-3, {0.4, -0.3});
-  const double rms = hil::tracking_rms(a.q, 1e-3);
-  EXPECT_NEAR(rms, ref.rms, 0.1 * ref.rms) << "CAN loop " << rms << " vs in-process " << ref.rms;
-  // The first ticks see the same state up to the protocol's resolution.
-  EXPECT_NEAR(a.q[1](0), ref.q[1](0), 1e-3);
-  EXPECT_NEAR(a.q[10](1), ref.q[10](1), 1e-3);
+  // The feedback is the two-link arm integrated round by round under the torques the drives
+  // decoded (the scripted ones to the protocol's resolution), read to the feedback's resolution.
+  sim::RigidBodySim<sim::TwoLinkArm> ref(sim::TwoLinkArm{}, core::Vec<2>(0.4, -0.3));
+  const hal::MitLimits lim = wide_limits();
+  const bool mit = GetParam() == MotorProtocol::mit;
+  const double pq = mit ? hal::mit::quantum(lim.p_min, lim.p_max, 16) : 1e-6;
+  const double tq = mit ? hal::mit::quantum(lim.t_min, lim.t_max, 12) : 1e-5;
+  double max_dq = 0.0, max_dtau = 0.0;
+  for (std::size_t k = 0; k < a.q.size(); ++k) {
+    max_dq = std::max(max_dq, (a.q[k] - ref.q()).cwiseAbs().maxCoeff());
+    max_dtau = std::max(max_dtau, (a.decoded[k] - scripted_torque(k)).cwiseAbs().maxCoeff());
+    ref.step(a.decoded[k], 1e-3, 1);
+  }
+  EXPECT_LE(max_dq, pq) << "position quantum " << pq;
+  EXPECT_LE(max_dtau, tq) << "torque quantum " << tq;
+  EXPECT_GT(ref.q().cwiseAbs().maxCoeff(), 0.5);  // the script moves the arm well away from q0
 }
 
 INSTANTIATE_TEST_SUITE_P(Protocols, LockstepLoop, ::testing::Values(MotorProtocol::mit, MotorProtocol::odrive));
