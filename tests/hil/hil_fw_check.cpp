@@ -14,8 +14,9 @@
 //     must be the segment's last round (its torque is zero), and the reaction time in ticks is
 //     stop - (a + 1): stale_ticks + 1 = 4 here, within the 5 the firmware promises.
 //   * replies delayed 2.5 ms (delay_short), within the stale budget: the two reads after the onset
-//     find nothing (stale_ticks 2, 4 missing replies), then each read gets a reply 3 periods
-//     old; no stop, the run ends with its duration.
+//     find nothing, then each read gets a reply 3 periods old; every tick the firmware counts as
+//     stale is a round the bus shows unanswered (2 missing replies each); no stop, the run ends
+//     with its duration.
 //   * bus-off: the error frame follows round c - 1; tick c reads it and stops (reaction 1) and no
 //     torque command goes out after the error frame; the TX-queue flush took the link down, then up
 //     (link.log). Under the unit's restrictions (bus_off_unit) the same, and the sandbox's report
@@ -478,15 +479,24 @@ int run(int argc, char** argv) {
     check(is(transition(stats, 2), "running", "safe-stop", "shutdown") && stats["transitions"].size() == 3,
           "replies delayed 2.5 ms: no stop until the end of the run: " + describe(transition(stats, 2)));
     check(status == 0, "exit status " + std::to_string(status) + " (0)");
-    const auto stale = stats.value("stale_ticks", std::int64_t{-1});
-    const auto missing = be.value("missing_replies", std::int64_t{-1});
-    check(stale == 2 && missing == 4, "stale_ticks " + std::to_string(stale) + " (2), missing replies " +
-                                          std::to_string(missing) + " (4): the two reads after the onset");
     check(seg.size() == 1, "one enable..disable segment");
     if (seg.empty()) return 1;
-    std::size_t first_late = seg[0].rounds.size();
-    for (std::size_t k = 0; k < seg[0].rounds.size() && first_late == seg[0].rounds.size(); ++k)
-      if (!answered(ev, seg[0], k)) first_late = k;
+    // The ticks without fresh feedback are the rounds the bus shows unanswered before the next
+    // round: the two at the onset (the first delayed replies are 2.5 ms away), and any the plant's
+    // own timing adds later (a reply that misses the next round is read a tick late).
+    std::vector<std::size_t> unanswered;
+    for (std::size_t k = 0; k + 1 < seg[0].rounds.size(); ++k)
+      if (!answered(ev, seg[0], k)) unanswered.push_back(k);
+    const std::size_t first_late = unanswered.empty() ? seg[0].rounds.size() : unanswered[0];
+    const auto stale = stats.value("stale_ticks", std::int64_t{-1});
+    const auto missing = be.value("missing_replies", std::int64_t{-1});
+    check(unanswered.size() >= 2 && unanswered[1] == first_late + 1,
+          "the two rounds after the onset are unanswered (" + std::to_string(unanswered.size()) + " in all)");
+    check(stale == static_cast<std::int64_t>(unanswered.size()) && missing == 2 * stale,
+          "stale_ticks " + std::to_string(stale) + ", missing replies " + std::to_string(missing) +
+              ": one stale tick (both joints) per round the bus shows unanswered (" +
+              std::to_string(unanswered.size()) + ")");
+    check(stale <= 10, "the 2.5 ms delay costs a few stale ticks, not a run of them (" + std::to_string(stale) + ")");
     check(first_late + 2 < seg[0].rounds.size() && std::llabs(static_cast<std::int64_t>(first_late) - 1000) <= 2,
           "the delay begins at round " + std::to_string(first_late) + " (plant time 1.0 s = round 1000)");
     const double e_end = rms_e("fw.csv", seconds - 0.5, seconds);
