@@ -200,7 +200,7 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
             firmware::draw_initial_weights(seed, cfg.simulation.weight_init_bound, cfg.plant.joints(),
                                            cfg.controller.gravity_net),
             cfg.controller,
-            "weights drawn U(-b, b) with simulation.weight_init_bound = b = " +
+            "weights drawn U(-b, b) with weights.init_bound = b = " +
                 firmware::format_double(cfg.simulation.weight_init_bound) + ", seed " + std::to_string(seed));
     }
 

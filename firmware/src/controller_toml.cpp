@@ -175,13 +175,13 @@ RuntimeConfig parse_config(std::string_view text, const std::string& source, con
 
 RuntimeConfig detail::read_config_tables(const toml::table& root, const std::string& source,
                                          const RuntimeConfig& base) {
-  static const char* const kTables[] = {"gains", "projection", "options", "plant", "simulation"};
+  static const char* const kTables[] = {"gains", "projection", "options", "plant", "simulation", "weights"};
   for (auto&& [k, v] : root) {
     bool known = false;
     for (const char* t : kTables) known = known || k.str() == t;
     if (!known || !v.is_table())
       throw ConfigError(source, std::string(k.str()), node_text(v),
-                        "the tables [gains], [projection], [options], [plant], [simulation]");
+                        "the tables [gains], [projection], [options], [plant], [simulation], [weights]");
   }
 
   RuntimeConfig c = base;
@@ -226,7 +226,12 @@ RuntimeConfig detail::read_config_tables(const toml::table& root, const std::str
     r.integer("fixed_point_iterations", cc.fixed_point_iterations, 1, 100);
     r.choice("scalar_terms", cc.scalar_terms,
              {{"ones_vector", core::ScalarTerms::ones_vector}, {"scalar", core::ScalarTerms::scalar}});
-    r.choice("sign", cc.sign, {{"exact", core::SignFunction::exact}, {"smooth", core::SignFunction::smooth}});
+    // options.sign is the deprecated name of options.sign_function (a joint's sign is its direction).
+    const char* sign_key = r.has("sign") && !r.has("sign_function") ? "sign" : "sign_function";
+    if (r.has("sign") && r.has("sign_function"))
+      throw ConfigError(source, "options.sign", detail::node_text(*root["options"].as_table()->get("sign")),
+                        "options.sign_function alone (options.sign is its deprecated name)");
+    r.choice(sign_key, cc.sign, {{"exact", core::SignFunction::exact}, {"smooth", core::SignFunction::smooth}});
     r.number("sign_epsilon", cc.sign_epsilon);
     r.choice("regressor_norm", cc.regressor_norm,
              {{"induced_2", core::RegressorNorm::induced_2}, {"frobenius", core::RegressorNorm::frobenius}});
@@ -250,7 +255,18 @@ RuntimeConfig detail::read_config_tables(const toml::table& root, const std::str
     r.number_list("qd0", s.qd0, kMaxConfigJoints);
     r.boolean("literal_typo", s.literal_typo);
     r.number("qdd_average_window", s.qdd_average_window);
+    // Deprecated name of weights.init_bound, the key sslbpinn-fw has.
+    if (r.has("weight_init_bound") && root["weights"].as_table() != nullptr &&
+        root["weights"].as_table()->get("init_bound") != nullptr)
+      throw ConfigError(source, "simulation.weight_init_bound",
+                        detail::node_text(*root["simulation"].as_table()->get("weight_init_bound")),
+                        "weights.init_bound alone (simulation.weight_init_bound is its deprecated name)");
     r.number("weight_init_bound", s.weight_init_bound);
+    r.reject_unknown();
+  }
+  {
+    TableReader r(root["weights"].as_table(), "weights", source);
+    r.number("init_bound", c.simulation.weight_init_bound);
     r.reject_unknown();
   }
   return c;
@@ -320,7 +336,7 @@ void validate(const RuntimeConfig& c, const std::string& source, int joints) {
   for (double v : s.q0) check_range(kAngleRange, v, source, "simulation.q0");
   for (double v : s.qd0) check_range(kAngularVelocityRange, v, source, "simulation.qd0");
   check_range(kAverageWindowRange, s.qdd_average_window, source, "simulation.qdd_average_window");
-  check_range(kWeightInitBoundRange, s.weight_init_bound, source, "simulation.weight_init_bound");
+  check_range(kWeightInitBoundRange, s.weight_init_bound, source, "weights.init_bound");
 }
 
 }  // namespace sslbpinn::firmware

@@ -19,7 +19,7 @@ namespace fw = sslbpinn::firmware;
 namespace hal = sslbpinn::hal;
 namespace sim = sslbpinn::sim;
 
-using sslbpinn::testing::g_news;
+using sslbpinn::testing::g_allocations;
 
 namespace {
 
@@ -111,13 +111,13 @@ TEST_P(Joints, TickAllocatesNothing) {
   LoopRun r = make_run(planar_config(n, 0.0));
   ASSERT_TRUE(r.loop->enable());
   std::int64_t deadline = r.clock->now_ns() + r.loop->period_ns();
-  const long before = g_news.load();
+  const std::size_t before = g_allocations.load();
   for (int i = 0; i < 2000; ++i) {
     r.clock->advance_to(deadline);
     r.loop->tick(deadline, deadline, 1, 0);
     deadline += r.loop->period_ns();
   }
-  EXPECT_EQ(g_news.load() - before, 0) << n << " joints";
+  EXPECT_EQ(g_allocations.load() - before, 0u) << n << " joints";
   EXPECT_EQ(r.loop->supervisor().state(), fw::SupervisorState::running);
   EXPECT_EQ(r.sink.last.joints, n);
 }

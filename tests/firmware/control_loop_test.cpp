@@ -21,7 +21,7 @@
 
 namespace fw = sslbpinn::firmware;
 
-using sslbpinn::testing::g_news;
+using sslbpinn::testing::g_allocations;
 
 namespace {
 
@@ -118,20 +118,20 @@ TEST(ControlLoop, TickAllocatesNothing) {
   auto loop = fw::make_control_loop(cfg, backend, clock);
   loop->set_weights(uniform_weights(loop->weight_counts(), 0.5));
   ASSERT_TRUE(loop->enable());
-  const long before = g_news.load();
+  const std::size_t before = g_allocations.load();
   std::int64_t deadline = clock.now_ns();
   for (int i = 0; i < 3000; ++i) {  // more than the ring holds: full-ring drops included
     clock.now = deadline + 1000;
     loop->tick(deadline, deadline + 1000, 1, 0);
     deadline += loop->period_ns();
   }
-  EXPECT_EQ(g_news.load() - before, 0);
+  EXPECT_EQ(g_allocations.load() - before, 0u);
   EXPECT_EQ(loop->tick_count(), 3000);
   EXPECT_EQ(loop->supervisor().state(), fw::SupervisorState::running);
   // A signal on the next tick: safe-stop, zero torque, and the stop actions.
   clock.now = deadline;
   loop->tick(deadline, deadline, 1, SIGINT);
-  EXPECT_EQ(g_news.load() - before, 0);
+  EXPECT_EQ(g_allocations.load() - before, 0u);
   EXPECT_EQ(loop->supervisor().reason(), fw::StopReason::signal);
   EXPECT_TRUE(loop->stop_pending());
   loop->finish_safe_stop();

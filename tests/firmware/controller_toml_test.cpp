@@ -298,4 +298,23 @@ TEST(ControllerToml, LongValuesAreShortenedInTheMessage) {
   EXPECT_EQ(utf8, std::string(119, 'a') + "... (221 bytes)");
 }
 
+// One name per idea: options.sign_function (a joint's sign is its direction) and weights.init_bound
+// (sslbpinn-fw's key); the former names are read as deprecated aliases, never both at once.
+TEST(ControllerToml, NewNamesAndTheirDeprecatedAliases) {
+  const firmware::RuntimeConfig a =
+      firmware::parse_config("[options]\nsign_function = \"smooth\"\n[weights]\ninit_bound = 0.25\n", "new.toml");
+  EXPECT_EQ(a.controller.sign, core::SignFunction::smooth);
+  EXPECT_EQ(a.simulation.weight_init_bound, 0.25);
+  const firmware::RuntimeConfig b =
+      firmware::parse_config("[options]\nsign = \"smooth\"\n[simulation]\nweight_init_bound = 0.25\n", "old.toml");
+  EXPECT_EQ(b.controller.sign, core::SignFunction::smooth);
+  EXPECT_EQ(b.simulation.weight_init_bound, 0.25);
+  expect_contains(error_of("[options]\nsign = \"exact\"\nsign_function = \"smooth\"\n"),
+                  {"options.sign", "options.sign_function alone"});
+  expect_contains(error_of("[simulation]\nweight_init_bound = 1.0\n[weights]\ninit_bound = 2.0\n"),
+                  {"simulation.weight_init_bound", "weights.init_bound alone"});
+  expect_contains(error_of("[weights]\nseed = 3\n"), {"weights.seed", "the keys of [weights]: init_bound"});
+  expect_contains(error_of("[weights]\ninit_bound = -1.0\n"), {"weights.init_bound", "-1"});
+}
+
 }  // namespace

@@ -201,6 +201,7 @@ TEST(ProgramUsage, CheckConfigPrintsThePlanOfEveryShippedConfiguration) {
   const std::string hil_dir = SSLBPINN_HIL_CONFIG_DIR;
   struct Shipped {
     std::string file, bus_line;
+    std::string controller = "controller: sslbpinn, 2 joints; weights M 165, C 179, F 149, G off";
   };
   const Shipped shipped[] = {
       {cfg_dir + "/fw-sim.toml", "bus: sim (the in-process plant, no CAN; the joints' bus keys are not used)\nplant: two-link arm of 2 joints"},
@@ -212,6 +213,14 @@ TEST(ProgramUsage, CheckConfigPrintsThePlanOfEveryShippedConfiguration) {
        "worst case"},
       {hil_dir + "/fw-hil-mit.toml", "bus vcan0: load 50.0 % (limit 80 %)"},
       {hil_dir + "/fw-hil-odrive.toml", "bus vcan0: load 46.3 % (limit 80 %)"},
+      {hil_dir + "/fw-hil-3mit.toml",
+       "bus vcan0: load 75.0 % (limit 80 %): 3 drives, 6 frames (750 bits) per tick at 1000 Hz on 1000 kbit/s, "
+       "worst case",
+       "controller: sslbpinn, 3 joints; weights M "},
+      {hil_dir + "/fw-hil-4-two-buses.toml",
+       "bus vcan0: load 50.0 % (limit 80 %): 2 drives, 4 frames (500 bits) per tick at 1000 Hz on 1000 kbit/s, "
+       "worst case\nbus vcan1: load 48.1 % (limit 80 %): 2 drives, 4.01 frames (481 bits) per tick",
+       "controller: sslbpinn, 4 joints; weights M "},
       {std::string(SSLBPINN_FW_BENCH_DIR) + "/fw-soak.toml", "bus: sim"},
   };
   for (const Shipped& s : shipped) {
@@ -220,8 +229,7 @@ TEST(ProgramUsage, CheckConfigPrintsThePlanOfEveryShippedConfiguration) {
     EXPECT_EQ(r.code, 0) << r.output;
     EXPECT_EQ(first_line(r.output), "configuration: " + s.file);
     EXPECT_NE(r.output.find("\n" + s.bus_line), std::string::npos) << r.output;
-    EXPECT_NE(r.output.find("controller: sslbpinn, 2 joints; weights M 165, C 179, F 149, G off"), std::string::npos)
-        << r.output;
+    EXPECT_NE(r.output.find(s.controller), std::string::npos) << r.output;
     EXPECT_NE(r.output.find("\njoints:\n"), std::string::npos) << r.output;
   }
   // The joints' lines: name, protocol, bus, motor id, sign, gear ratio, zero offset and limits.

@@ -215,7 +215,7 @@ TEST(SimCli, InitialWeightsOutsideTheProjectionBallAreRefused) {
   const std::string cfg = dir.write("c.toml", "[simulation]\nweight_init_bound = 10.0\n").string();
   r = cli({"--config", cfg, "--seeds", "4-5", "--duration", "0.1", "--quiet"});
   EXPECT_EQ(r.code, kExitBadInput);
-  EXPECT_NE(r.err.find("weights drawn U(-b, b) with simulation.weight_init_bound = b = 10, seed 4: weights.M = "
+  EXPECT_NE(r.err.find("weights drawn U(-b, b) with weights.init_bound = b = 10, seed 4: weights.M = "
                        "|theta_M| = "),
             std::string::npos)
       << r.err;

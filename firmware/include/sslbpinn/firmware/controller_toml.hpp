@@ -5,14 +5,17 @@
 //   [gains]      alpha k1 k2 k3 k4 gamma_M gamma_C gamma_F gamma_G gamma1 gamma2 gamma3 gamma4
 //                xi (one per joint)
 //   [projection] theta_bar_M theta_bar_C theta_bar_F theta_bar_G margin
-//   [options]    algebraic_loop fixed_point_iterations scalar_terms sign sign_epsilon
+//   [options]    algebraic_loop fixed_point_iterations scalar_terms sign_function sign_epsilon
 //                regressor_norm gravity_net shadow_prediction_error prediction_error_feedback
 //                monitor_loop_gain sigma_modification
 //   [plant]      model = "two-link" (default): p1 p2 p3 fd1 fd2 fs1 fs2 g1 g2
 //                model = "planar": links, and per link (lists of `links` numbers) mass length com
 //                inertia, optional viscous coulomb
 //   [simulation] duration rate noise snr_db plant_substeps q0 qd0 (one per joint) literal_typo
-//                qdd_average_window weight_init_bound
+//                qdd_average_window
+//   [weights]    init_bound (sslbpinn-fw's key; sslbpinn-fw reads the rest of its [weights] itself)
+// Deprecated names still read: options.sign (= sign_function), simulation.weight_init_bound
+// (= weights.init_bound); giving both names of one key is an error.
 // Unknown tables and keys, wrong types and out-of-range values throw ConfigError. The number of
 // joints N is the plant's (sslbpinn-sim) or that of the [[joints]] (sslbpinn-fw); every per-joint
 // list must have N entries.
