@@ -28,9 +28,9 @@ sslbpinn_add_test(loop_stats_test SOURCES loop_stats_test.cpp LIBS sslbpinn_fw n
 sslbpinn_add_test(control_loop_test SOURCES control_loop_test.cpp LIBS sslbpinn_fw nlohmann_json::nlohmann_json
   LABELS unit threads)
 target_compile_definitions(control_loop_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
-sslbpinn_add_test(can_backend_test SOURCES can_backend_test.cpp LIBS sslbpinn_fw sslbpinn_can_plant
+sslbpinn_add_test(can_arm_loop_test SOURCES can_arm_loop_test.cpp LIBS sslbpinn_fw sslbpinn_can_plant
   LABELS unit threads)
-target_compile_definitions(can_backend_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
+target_compile_definitions(can_arm_loop_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 sslbpinn_add_test(control_loop_hold_test SOURCES control_loop_hold_test.cpp LIBS sslbpinn_fw)
 target_compile_definitions(control_loop_hold_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 sslbpinn_add_test(telemetry_writer_test SOURCES telemetry_writer_test.cpp LIBS sslbpinn_fw)
@@ -51,7 +51,7 @@ endif()
 # reads after their lists.
 file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/realtime_labels.cmake CONTENT [[
 set_tests_properties(ControlLoop.SimTwoSecondsAt1kHz ControlLoop.SimHalfASecondAt10kHz
-                     CanBackend.PlantGoesSilentSafeStopWithinFiveTicks
+                     CanArmLoop.PlantGoesSilentSafeStopWithinFiveTicks
                      PROPERTIES LABELS "unit;threads;realtime" RUN_SERIAL TRUE)
 ]])
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/realtime_labels.cmake)

@@ -1,4 +1,4 @@
-// The fault matrix: sslbpinn-fw's loop, CanBackend and the motor driver against the simulated
+// The fault matrix: sslbpinn-fw's loop and hal::CanArm against the simulated
 // drives (CanPlant, lock step) on one virtual clock, one fault per row, made to happen on the
 // frames (lost, late, duplicated, malformed, foreign, frozen, jumped, NaN), on the bus (bus-off),
 // on the drives (killed) or on the process (a stall). Every row ends in a counted, logged, safe

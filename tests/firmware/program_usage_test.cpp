@@ -279,3 +279,38 @@ TEST(ProgramUsage, CheckConfigRefusesWhatAStartRefusesWithTheSameMessage) {
   const Exit both = run(dir, SSLBPINN_FW_BIN, {"--config", big, "--check-config", big});
   EXPECT_EQ(both.code, 2) << both.output;
 }
+
+// Seven MIT joints on one 1 Mbit/s bus at 1 kHz: 175 %, refused by the check and by a start alike;
+// split 3 + 2 + 2 over three buses the plan prints each bus's load.
+TEST(ProgramUsage, SevenMitJointsAreRefusedOnOneBusAndPlannedOnThree) {
+  TempDir dir;
+  const auto seven = [](bool split) {
+    std::string t = "[bus]\ninterface = \"vcan7\"\n";
+    if (split) t += "[buses.vcan8]\nbitrate = 1e6\n[buses.vcan9]\nbitrate = 1e6\n";
+    for (int j = 0; j < 7; ++j) {
+      t += "[[joints]]\nname = \"j" + std::to_string(j) + "\"\nmotor_id = " + std::to_string(j + 1) +
+           "\ntorque_max = 10.0\nvelocity_max = 40.0\n";
+      if (split && j >= 3) t += std::string("bus = \"") + (j < 5 ? "vcan8" : "vcan9") + "\"\n";
+    }
+    return t;
+  };
+  const std::string one = dir.write("one.toml", seven(false)).string();
+  const std::string refusal = "sslbpinn-fw: " + one +
+                              ": load of bus vcan7 = 175 % (7 drives, 14 frames (1750 bits) per tick at 1000 Hz on "
+                              "1000 kbit/s, worst case); allowed: at most bus.max_load = 80 %: lower loop.rate, raise "
+                              "bus.bitrate or spread the joints over more buses";
+  const Exit check = run(dir, SSLBPINN_FW_BIN, {"--check-config", one});
+  EXPECT_EQ(check.code, 2) << check.output;
+  EXPECT_EQ(first_line(check.output), refusal);
+  const Exit start = run(dir, SSLBPINN_FW_BIN, {"--config", one, "--no-rt", "--quiet"});
+  EXPECT_EQ(start.code, 2) << start.output;
+  EXPECT_EQ(first_line(start.output), refusal);
+
+  const std::string three = dir.write("three.toml", seven(true)).string();
+  const Exit plan = run(dir, SSLBPINN_FW_BIN, {"--check-config", three});
+  EXPECT_EQ(plan.code, 0) << plan.output;
+  for (const char* line : {"\nbus vcan7: load 75.0 % (limit 80 %): 3 drives", "\nbus vcan8: load 50.0 % (limit 80 %): 2 drives",
+                           "\nbus vcan9: load 50.0 % (limit 80 %): 2 drives", "controller: sslbpinn, 7 joints;",
+                           "\n  j6           mit      vcan9        7"})
+    EXPECT_NE(plan.output.find(line), std::string::npos) << line << "\n" << plan.output;
+}

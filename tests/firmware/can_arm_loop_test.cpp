@@ -1,4 +1,4 @@
-// CanBackend over an in-process VirtualCanLink with the simulated drives (CanPlant): tracking, then the plant
+// The loop over hal::CanArm on an in-process VirtualCanLink with the simulated drives (CanPlant): tracking, then the plant
 // goes silent; in lock step, drive faults, saturated and late feedback, and the re-enable after a bus-off.
 #include "sslbpinn/hal/can_arm.hpp"
 
@@ -24,7 +24,7 @@ namespace fw = sslbpinn::firmware;
 namespace sim = sslbpinn::sim;
 namespace hal = sslbpinn::hal;
 
-TEST(CanBackend, PlantGoesSilentSafeStopWithinFiveTicks) {
+TEST(CanArmLoop, PlantGoesSilentSafeStopWithinFiveTicks) {
   sim::VirtualCanLink link;
   fw::FwConfig cfg = fw::load_fw_config(std::string(SSLBPINN_FW_CONFIG_DIR) + "/fw-vcan-mit.toml");
   cfg.loop.duration = 2.0;
@@ -95,7 +95,7 @@ TEST(CanBackend, PlantGoesSilentSafeStopWithinFiveTicks) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// CanBackend + ControlLoop over the link with the plant in lock step, on one thread and in
+// CanArm + ControlLoop over the link with the plant in lock step, on one thread and in
 // virtual time: every fault lands on a known tick.
 
 namespace {
@@ -320,7 +320,7 @@ void expect_zero_torque_then_disable(const std::vector<CanFrame>& sent, const Ca
 
 }  // namespace
 
-TEST(CanBackendLockstep, MitDriveFaultStopsNamingJointMotorAndCodeThenZeroTorqueThenExitMotorMode) {
+TEST(CanArmLoopLockstep, MitDriveFaultStopsNamingJointMotorAndCodeThenZeroTorqueThenExitMotorMode) {
   sim::CanPlantConfig pc = lockstep_plant(hal::MotorProtocol::mit);
   pc.drive_fault_at_s = 0.2;
   pc.drive_fault_joint = 1;
@@ -354,7 +354,7 @@ TEST(CanBackendLockstep, MitDriveFaultStopsNamingJointMotorAndCodeThenZeroTorque
     }
 }
 
-TEST(CanBackendLockstep, OdriveAxisErrorStopsNamingJointNodeErrorAndStateThenZeroTorqueThenIdle) {
+TEST(CanArmLoopLockstep, OdriveAxisErrorStopsNamingJointNodeErrorAndStateThenZeroTorqueThenIdle) {
   sim::CanPlantConfig pc = lockstep_plant(hal::MotorProtocol::odrive);
   pc.drive_fault_at_s = 0.2;
   pc.drive_fault_joint = 0;
@@ -388,7 +388,7 @@ TEST(CanBackendLockstep, OdriveAxisErrorStopsNamingJointNodeErrorAndStateThenZer
   EXPECT_EQ(rig.bus.sent[4], hal::odrive::encode_set_axis_state(1, hal::odrive::kAxisStateClosedLoop));
 }
 
-TEST(CanBackendLockstep, SaturatedMitPositionStopsAsFeedbackSaturated) {
+TEST(CanArmLoopLockstep, SaturatedMitPositionStopsAsFeedbackSaturated) {
   LockstepRig rig(lockstep_config(hal::MotorProtocol::mit, 1.0), lockstep_plant(hal::MotorProtocol::mit));
   // From tick 150 on, motor 1 reports its position at the end code 0xFFFF (p = p_max = 12.5 rad).
   rig.clock.before_tick = [&](std::int64_t tick) {
@@ -409,7 +409,7 @@ TEST(CanBackendLockstep, SaturatedMitPositionStopsAsFeedbackSaturated) {
                                   hal::mit::make_special(2, hal::mit::Special::exit_motor_mode));
 }
 
-TEST(CanBackendLockstep, MitDriveOneTickBehindIsStaleEveryTickAndStops) {
+TEST(CanArmLoopLockstep, MitDriveOneTickBehindIsStaleEveryTickAndStops) {
   LockstepRig rig(lockstep_config(hal::MotorProtocol::mit, 0.5), lockstep_plant(hal::MotorProtocol::mit));
   // From tick 100 on, motor 2's replies arrive after the read's deadline, just before the next command.
   rig.clock.before_tick = [&](std::int64_t tick) {
@@ -442,7 +442,7 @@ TEST(CanBackendLockstep, MitDriveOneTickBehindIsStaleEveryTickAndStops) {
   EXPECT_EQ(rig.loop->supervisor().state(), fw::SupervisorState::safe_stop);
 }
 
-TEST(CanBackendLockstep, ReenableAfterABusOffThatRecoveredRunsOnOnlyOnceTheBusIsErrorActive) {
+TEST(CanArmLoopLockstep, ReenableAfterABusOffThatRecoveredRunsOnOnlyOnceTheBusIsErrorActive) {
   fw::FwConfig cfg = lockstep_config(hal::MotorProtocol::mit, 0.7);
   cfg.safety.on_safe_stop = fw::OnSafeStop::hold;
   LockstepRig rig(cfg, lockstep_plant(hal::MotorProtocol::mit));
@@ -497,7 +497,7 @@ TEST(CanBackendLockstep, ReenableAfterABusOffThatRecoveredRunsOnOnlyOnceTheBusIs
   EXPECT_EQ(rig.counter("error_warning"), 1U);
 }
 
-TEST(CanBackend, EveryErrorFrameClassReachesTheBackendCounters) {
+TEST(CanArmLoop, EveryErrorFrameClassReachesTheBackendCounters) {
   sim::VirtualCanLink link;
   fw::FwConfig cfg = lockstep_config(hal::MotorProtocol::mit, 1.0);
   hal::Result<std::unique_ptr<hal::CanArm>> b = fw::make_can_arm(link.host(), cfg);
