@@ -25,12 +25,12 @@ namespace {
 using sim::MitEmulatorConfig;
 using sim::OdriveEmulatorConfig;
 using testing::DrivePlant;
+using testing::kMs;
+using testing::L;
+using testing::qp;
+using testing::qt;
+using testing::qv;
 
-constexpr std::int64_t kMs = 1'000'000;
-const MitLimits& L = kAk80_9Limits;
-const double qp = mit::quantum(L.p_min, L.p_max, 16);
-const double qv = mit::quantum(L.v_min, L.v_max, 12);
-const double qt = mit::quantum(L.t_min, L.t_max, 12);
 
 CanArmJoint joint(const char* name, std::size_t bus, MotorProtocol p, std::uint32_t id, double sign = 1.0,
                   double gear = 1.0, double offset = 0.0) {

@@ -9,11 +9,20 @@
 
 #include "sslbpinn/hal/can_bus.hpp"
 #include "sslbpinn/hal/clock.hpp"
+#include "sslbpinn/hal/mit_codec.hpp"
 #include "sslbpinn/sim_hal/mit_motor_emulator.hpp"
 #include "sslbpinn/sim_hal/odrive_axis_emulator.hpp"
 #include "sslbpinn/sim_hal/virtual_can_bus.hpp"
 
 namespace sslbpinn::testing {
+
+// The tests' common units: a millisecond of CLOCK_MONOTONIC, the AK80-9 ranges and the MIT
+// fields' resolution in them (16-bit positions, 12-bit velocities and torques).
+inline constexpr std::int64_t kMs = 1'000'000;
+inline const hal::MitLimits& L = hal::kAk80_9Limits;
+inline const double qp = hal::mit::quantum(L.p_min, L.p_max, 16);
+inline const double qv = hal::mit::quantum(L.v_min, L.v_max, 12);
+inline const double qt = hal::mit::quantum(L.t_min, L.t_max, 12);
 
 // Holds up to 4 drives, MIT motors and ODrive axes in any mix, with a rotor state each, answers the
 // frames arriving on `bus` and logs what it received (fixed capacity, so serving never allocates).

@@ -16,12 +16,12 @@ namespace {
 using sim::MitEmulatorConfig;
 using sim::VirtualCanLink;
 using testing::DrivePlant;
+using testing::kMs;
+using testing::L;
+using testing::qp;
+using testing::qt;
+using testing::qv;
 
-constexpr std::int64_t kMs = 1'000'000;
-const MitLimits& L = kAk80_9Limits;
-const double qp = mit::quantum(L.p_min, L.p_max, 16);
-const double qv = mit::quantum(L.v_min, L.v_max, 12);
-const double qt = mit::quantum(L.t_min, L.t_max, 12);
 
 // joint 0 "hip" -> motor 1 (+1, gear 1, no offset); joint 1 "knee" -> motor 2 (-1, gear 2, offset 0.5 rad).
 DriveGroupConfig two_joint_config() {
