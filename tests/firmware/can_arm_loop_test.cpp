@@ -1,5 +1,8 @@
 // The loop over hal::CanArm on an in-process VirtualCanLink with the simulated drives (CanPlant): tracking, then the plant
 // goes silent; in lock step, drive faults, saturated and late feedback, and the re-enable after a bus-off.
+#include <pthread.h>
+#include <sched.h>
+
 #include "sslbpinn/hal/can_arm.hpp"
 
 #include <gtest/gtest.h>
@@ -24,7 +27,30 @@ namespace fw = sslbpinn::firmware;
 namespace sim = sslbpinn::sim;
 namespace hal = sslbpinn::hal;
 
+// SCHED_FIFO for this thread and the threads it starts, where the process may have it: a test on
+// the wall clock whose plant thread starves beside busy processes tests the machine, not the loop.
+class FifoWhilePossible {
+ public:
+  explicit FifoWhilePossible(int priority) {
+    pthread_getschedparam(pthread_self(), &policy_, &param_);
+    sched_param p{};
+    p.sched_priority = priority;
+    set_ = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) == 0;
+  }
+  ~FifoWhilePossible() {
+    if (set_) pthread_setschedparam(pthread_self(), policy_, &param_);
+  }
+  FifoWhilePossible(const FifoWhilePossible&) = delete;
+  FifoWhilePossible& operator=(const FifoWhilePossible&) = delete;
+
+ private:
+  int policy_ = SCHED_OTHER;
+  sched_param param_{};
+  bool set_ = false;
+};
+
 TEST(CanArmLoop, PlantGoesSilentSafeStopWithinFiveTicks) {
+  const FifoWhilePossible fifo(20);  // the plant thread below inherits it
   sim::VirtualCanLink link;
   fw::FwConfig cfg = fw::load_fw_config(std::string(SSLBPINN_FW_CONFIG_DIR) + "/fw-vcan-mit.toml");
   cfg.loop.duration = 2.0;

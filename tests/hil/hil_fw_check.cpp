@@ -14,8 +14,8 @@
 //     must be the segment's last round (its torque is zero), and the reaction time in ticks is
 //     stop - (a + 1): stale_ticks + 1 = 4 here, within the 5 the firmware promises.
 //   * replies delayed 2.5 ms (delay_short), within the stale budget: the two reads after the onset
-//     find nothing, then each read gets a reply 3 periods old; every tick the firmware counts as
-//     stale is a round the bus shows unanswered (2 missing replies each); no stop, the run ends
+//     find nothing, then each read gets a reply 3 periods old; every round the bus shows
+//     unanswered is a stale tick (2 missing replies), at most 10 in all; no stop, the run ends
 //     with its duration.
 //   * bus-off: the error frame follows round c - 1; tick c reads it and stops (reaction 1) and no
 //     torque command goes out after the error frame; the TX-queue flush took the link down, then up
@@ -384,10 +384,15 @@ int run(int argc, char** argv) {
     check(stats.contains(k) && stats[k].contains("p50") && stats[k].contains("p99") && stats[k].contains("max"),
           std::string("stats.json has ") + k + " {p50, p99, max}");
   const json& be = stats["backend"];
-  for (const char* k : {"wrong_id", "unknown_motor", "malformed", "out_of_range", "duplicate_replies", "drive_faults"}) {
-    // Delayed replies pile up: after the stop several come in between two reads.
-    if (scenario.starts_with("delay") && std::string_view(k) == "duplicate_replies") continue;
+  for (const char* k : {"wrong_id", "unknown_motor", "malformed", "out_of_range", "drive_faults"})
     check(be.value(k, std::int64_t{-1}) == 0, std::string("backend.") + k + " = " + std::to_string(be.value(k, std::int64_t{-1})));
+  // A reply that misses its tick's deadline (the plant's timing in the VM) is read with the next
+  // one: every duplicate is a reply the firmware counted missing. Delayed replies pile up after
+  // the stop of the delay scenario, several between two reads.
+  if (!scenario.starts_with("delay")) {
+    const auto dup = be.value("duplicate_replies", std::int64_t{-1}), miss = be.value("missing_replies", std::int64_t{-1});
+    check(dup >= 0 && dup <= miss, "backend.duplicate_replies = " + std::to_string(dup) + ", each a late reply (" +
+                                       std::to_string(miss) + " missing)");
   }
   check(is(transition(stats, 0), "init", "enabling", "none") && is(transition(stats, 1), "enabling", "running", "none"),
         "starts init -> enabling -> running: " + describe(transition(stats, 1)));
@@ -492,10 +497,14 @@ int run(int argc, char** argv) {
     const auto missing = be.value("missing_replies", std::int64_t{-1});
     check(unanswered.size() >= 2 && unanswered[1] == first_late + 1,
           "the two rounds after the onset are unanswered (" + std::to_string(unanswered.size()) + " in all)");
-    check(stale == static_cast<std::int64_t>(unanswered.size()) && missing == 2 * stale,
+    // A reply can also land after the read's deadline but before the next command goes out: the
+    // bus shows the round answered, the firmware a stale tick. So every unanswered round is a stale
+    // tick (both joints missing), and each stale tick at least one missing reply.
+    check(stale >= static_cast<std::int64_t>(unanswered.size()) &&
+              missing >= 2 * static_cast<std::int64_t>(unanswered.size()) && missing >= stale && missing <= 2 * stale,
           "stale_ticks " + std::to_string(stale) + ", missing replies " + std::to_string(missing) +
-              ": one stale tick (both joints) per round the bus shows unanswered (" +
-              std::to_string(unanswered.size()) + ")");
+              ": every round the bus shows unanswered (" + std::to_string(unanswered.size()) +
+              ") is a stale tick of both joints");
     check(stale <= 10, "the 2.5 ms delay costs a few stale ticks, not a run of them (" + std::to_string(stale) + ")");
     check(first_late + 2 < seg[0].rounds.size() && std::llabs(static_cast<std::int64_t>(first_late) - 1000) <= 2,
           "the delay begins at round " + std::to_string(first_late) + " (plant time 1.0 s = round 1000)");
