@@ -4,6 +4,8 @@
 
 #include <stdexcept>
 
+#include "sslbpinn/firmware/joint_count.hpp"
+
 namespace sslbpinn::firmware {
 
 // Defined for N = 1..8 by the generated translation units.
@@ -13,38 +15,20 @@ std::unique_ptr<ControlLoop> make_control_loop_n(const FwConfig&, hal::JointActu
 template <int N>
 std::unique_ptr<hal::JointActuators> make_sim_actuators_n(const FwConfig&, const hal::Clock&, std::uint64_t);
 
-namespace {
-
-template <typename F>
-auto for_joints(std::size_t joints, F&& f) {
-  switch (joints) {
-    case 1: return f(std::integral_constant<int, 1>{});
-    case 2: return f(std::integral_constant<int, 2>{});
-    case 3: return f(std::integral_constant<int, 3>{});
-    case 4: return f(std::integral_constant<int, 4>{});
-    case 5: return f(std::integral_constant<int, 5>{});
-    case 6: return f(std::integral_constant<int, 6>{});
-    case 7: return f(std::integral_constant<int, 7>{});
-    case 8: return f(std::integral_constant<int, 8>{});
-    default: throw std::invalid_argument("1 to 8 joints, not " + std::to_string(joints));
-  }
-}
-
-}  // namespace
 
 std::unique_ptr<ControlLoop> make_control_loop(const FwConfig& config, hal::JointActuators& actuators,
                                                hal::Clock& clock, const LoopOptions& options) {
   if (actuators.joint_count() != config.joints.size())
     throw std::invalid_argument("actuators of " + std::to_string(actuators.joint_count()) + " joints for a loop of " +
                                 std::to_string(config.joints.size()));
-  return for_joints(config.joints.size(), [&](auto n) {
+  return with_joint_count(config.joints.size(), [&](auto n) {
     return make_control_loop_n<decltype(n)::value>(config, actuators, clock, options);
   });
 }
 
 std::unique_ptr<hal::JointActuators> make_sim_actuators(const FwConfig& config, const hal::Clock& clock,
                                                         std::uint64_t noise_seed_of) {
-  return for_joints(config.joints.size(),
+  return with_joint_count(config.joints.size(),
                     [&](auto n) { return make_sim_actuators_n<decltype(n)::value>(config, clock, noise_seed_of); });
 }
 

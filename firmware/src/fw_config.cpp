@@ -159,9 +159,9 @@ FwConfig read_fw_config(std::string_view text, const std::string& source) {
     }
   }
   if (const toml::array* joints = root["joints"].as_array()) {
-    if (joints->empty() || joints->size() > kMaxFwJoints)
+    if (joints->empty() || joints->size() > static_cast<std::size_t>(kMaxConfigJoints))
       throw ConfigError(source, "joints", std::to_string(joints->size()) + " [[joints]] tables",
-                        "1 to " + std::to_string(kMaxFwJoints) + " [[joints]] tables (one per joint)");
+                        "1 to " + std::to_string(kMaxConfigJoints) + " [[joints]] tables (one per joint)");
     // Defaults of an omitted name and id: joint<k> with motor id k, as the built-in two joints.
     c.joints.assign(joints->size(), JointConfig{});
     for (std::size_t j = 0; j < joints->size(); ++j) {
@@ -224,9 +224,9 @@ FwConfig load_fw_config(const std::filesystem::path& file) {
 }
 
 void validate(const FwConfig& c, const std::string& source) {
-  if (c.joints.empty() || c.joints.size() > kMaxFwJoints)
+  if (c.joints.empty() || c.joints.size() > static_cast<std::size_t>(kMaxConfigJoints))
     throw ConfigError(source, "joints", std::to_string(c.joints.size()) + " [[joints]] tables",
-                      "1 to " + std::to_string(kMaxFwJoints) + " [[joints]] tables (one per joint)");
+                      "1 to " + std::to_string(kMaxConfigJoints) + " [[joints]] tables (one per joint)");
   const int n = static_cast<int>(c.joints.size());
   validate(c.runtime, source, n);
   if (c.bus.is_sim() && c.runtime.plant.joints() != n)

@@ -34,12 +34,6 @@ void block_sigpipe() {
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
 }
 
-double last_e_norm(const TickRecord& r) {
-  double s = 0.0;
-  for (int j = 0; j < r.joints; ++j) s += r.e[static_cast<std::size_t>(j)] * r.e[static_cast<std::size_t>(j)];
-  return std::sqrt(s);
-}
-
 // Ticks k in [a, b) with k % every == 0: the CSV rows of those ticks.
 std::uint64_t rows_in(std::int64_t a, std::int64_t b, std::int64_t every) {
   const auto up = [every](std::int64_t x) { return (x + every - 1) / every; };
@@ -308,9 +302,8 @@ struct TelemetryWriter::Impl {
 
   void row(const TickRecord& r) {
     if (r.stepped) {
-      double e2 = 0.0;
-      for (int j = 0; j < r.joints; ++j) e2 += r.e[static_cast<std::size_t>(j)] * r.e[static_cast<std::size_t>(j)];
-      e_sum_sq += e2;
+      const double e = joint_norm(r.e, r.joints);
+      e_sum_sq += e * e;
       ++e_count;
     }
     if (csv == nullptr || (r.tick % cfg.telemetry.decimation) != 0) return;
@@ -416,7 +409,7 @@ void TelemetryWriter::status_line() {
                  "status: t %.1f s  rate %.0f Hz  overruns %llu  latency p50 %.0f p99 %.0f max %.0f us  |e| %.4f rad  "
                  "%s  dropped %llu%s\n",
                  m.last.t, rate, static_cast<unsigned long long>(s.overruns.load()), w.p50, w.p99, w.max,
-                 last_e_norm(m.last), to_string(m.last.state).data(),
+                 joint_norm(m.last.e, m.last.joints), to_string(m.last.state).data(),
                  static_cast<unsigned long long>(m.loop->ticks().dropped()), csv);
 }
 

@@ -10,11 +10,6 @@ namespace {
 constexpr const char* kJointColumns[] = {"q_", "qd_", "q_d_", "e_", "r_", "tau_"};
 constexpr Rms kTruthColumns[] = {Rms::ftilde, Rms::ftilde_avg, Rms::ftilde_des, Rms::M, Rms::C, Rms::F};
 
-double norm(const JointValues& v, int n) noexcept {
-  double s = 0.0;
-  for (int j = 0; j < n; ++j) s += v[static_cast<std::size_t>(j)] * v[static_cast<std::size_t>(j)];
-  return std::sqrt(s);
-}
 
 }  // namespace
 
@@ -58,8 +53,8 @@ std::size_t format_csv_row(const TickRecord& r, const CsvLayout& l, char* buf, s
   for (const JointValues* a : {&r.q, &r.qd, &r.q_d, &r.e, &r.r, &r.tau})
     for (int j = 0; j < joints; ++j) put((*a)[static_cast<std::size_t>(j)]);
   for (std::size_t i = 0; i < (l.gravity_net ? 4u : 3u); ++i) put(r.theta[i]);
-  put(norm(r.e, joints));
-  put(norm(r.tau, joints));
+  put(joint_norm(r.e, joints));
+  put(joint_norm(r.tau, joints));
   if (l.truth) {
     const auto truth = [&](Rms k) { return r.has_truth ? r.truth[static_cast<std::size_t>(k)] : std::nan(""); };
     put(truth(Rms::e));

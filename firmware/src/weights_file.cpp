@@ -182,17 +182,9 @@ WeightCounts counts_for(bool gravity_net) noexcept {
 }  // namespace
 
 WeightCounts weight_counts(int joints, bool gravity_net) noexcept {
-  switch (joints) {
-    case 1: return counts_for<1>(gravity_net);
-    case 2: return counts_for<2>(gravity_net);
-    case 3: return counts_for<3>(gravity_net);
-    case 4: return counts_for<4>(gravity_net);
-    case 5: return counts_for<5>(gravity_net);
-    case 6: return counts_for<6>(gravity_net);
-    case 7: return counts_for<7>(gravity_net);
-    case 8: return counts_for<8>(gravity_net);
-    default: return {};
-  }
+  if (joints < 1 || joints > kMaxConfigJoints) return {};
+  return with_joint_count(static_cast<std::size_t>(joints),
+                          [&](auto n) { return counts_for<decltype(n)::value>(gravity_net); });
 }
 
 WeightSet draw_initial_weights(std::uint64_t seed, double bound, int joints, bool gravity_net) {

@@ -92,7 +92,8 @@ class ErrorSink final : public fw::TickSink {
  public:
   void record(const fw::TickRecord& r) noexcept override {
     if (!r.stepped) return;
-    for (int j = 0; j < r.joints; ++j) sum += r.e[static_cast<std::size_t>(j)] * r.e[static_cast<std::size_t>(j)];
+    const double e = fw::joint_norm(r.e, r.joints);
+    sum += e * e;
     ++n;
   }
   double sum = 0.0;

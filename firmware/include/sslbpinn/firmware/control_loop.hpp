@@ -13,6 +13,7 @@
 
 #include <array>
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -48,6 +49,13 @@ struct TickRecord {
   std::uint32_t stale_mask = 0;  // joints without fresh feedback
   bool stepped = false;          // the controller ran on this tick
 };
+
+// |v| over the first `joints` entries (the norms of the CSV, the status line and rms_e).
+[[nodiscard]] inline double joint_norm(const JointValues& v, int joints) noexcept {
+  double s = 0.0;
+  for (int j = 0; j < joints; ++j) s += v[static_cast<std::size_t>(j)] * v[static_cast<std::size_t>(j)];
+  return std::sqrt(s);
+}
 
 using TickRing = TelemetryRing<TickRecord, 8192>;
 using EventRing = TelemetryRing<Transition, 64>;

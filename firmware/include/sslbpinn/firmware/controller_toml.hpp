@@ -29,6 +29,7 @@
 
 #include "sslbpinn/core/controller_config.hpp"
 #include "sslbpinn/firmware/config_error.hpp"
+#include "sslbpinn/firmware/joint_count.hpp"
 #include "sslbpinn/firmware/value_range.hpp"
 #include "sslbpinn/sim_hal/arm_model.hpp"
 
@@ -69,9 +70,6 @@ struct RuntimeConfig {
   sim::ArmModelConfig plant{};
   SimulationOptions simulation{};
 };
-
-// The maximum number of joints (hal::kMaxJoints).
-inline constexpr int kMaxConfigJoints = 8;
 
 // A per-joint list as a fixed-size vector; `fallback` where the list is empty.
 // Precondition: the list is empty or has N entries (validate checked it).

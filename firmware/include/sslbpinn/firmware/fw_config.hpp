@@ -38,7 +38,7 @@
 
 namespace sslbpinn::firmware {
 
-inline constexpr std::size_t kMaxFwJoints = hal::kMaxJoints;
+static_assert(kMaxConfigJoints == static_cast<int>(hal::kMaxJoints), "one maximum number of joints");
 
 // Ranges of the keys --rate and --duration also set, and of the joints' numbers.
 inline constexpr ValueRange kLoopRateRange{1.0, 20000.0, false, "Hz"};
