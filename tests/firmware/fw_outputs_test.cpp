@@ -241,4 +241,22 @@ TEST(FwOutputs, ACanInterfaceInUseIsRefusedBeforeTheBusIsOpened) {
   EXPECT_NE(r.err.find(" pid " + std::to_string(::getpid())), std::string::npos) << r.err;
 }
 
+// Every bus the joints are on is locked: a second sslbpinn-fw on an arm that shares only its
+// second bus with this one is refused, naming that bus, before any socket opens.
+TEST(FwOutputs, ASecondBusInUseIsRefusedNamingIt) {
+  TempDir dir;
+  const std::string second = "lk" + std::to_string(::getpid() % 100000) + "b";
+  const sslbpinn::firmware::ProcessLock held =
+      sslbpinn::firmware::ProcessLock::acquire(sslbpinn::firmware::ProcessLock::can_interface_name(second));
+  const std::string cfg =
+      dir.write("two.toml", "[bus]\ninterface = \"lkfree0\"\n[buses." + second + "]\nbitrate = 1e6\n"
+                            "[[joints]]\nname = \"a\"\nmotor_id = 1\ntorque_max = 10.0\n"
+                            "[[joints]]\nname = \"b\"\nmotor_id = 2\ntorque_max = 10.0\nbus = \"" + second + "\"\n")
+          .string();
+  const FwRun r = run_fw(dir, {"--config", cfg, "--duration", "3600"});
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("bus " + second + " is in use by "), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("bus.interface " + second), std::string::npos) << r.err;  // not the default bus
+}
+
 }  // namespace

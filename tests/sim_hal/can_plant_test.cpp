@@ -707,6 +707,53 @@ TEST(CanPlantJoints, MixedMitAndOdriveJointsOnOneBusEachSpeakTheirProtocol) {
   EXPECT_NE(plant.summary().find("protocol=mixed\njoints=mit:0:1,odrive:0:2\n"), std::string::npos);
 }
 
+// A host a round ahead on one bus: round k on both buses, then round k + 1 on bus 0, all waiting
+// when the plant looks. Taken in the order they arrived, round k completes with bus 1's commands
+// before bus 0's next ones count; bus by bus, bus 0's second command to each motor would land
+// inside round k (a round overrun) and round k would integrate round k + 1's torques.
+TEST(CanPlantBuses, FramesOfAllBusesAreTakenInTheOrderTheyArrived) {
+  sim::CanPlantConfig c;
+  c.joint_count = 4;
+  c.model = planar_config(4);
+  c.bus_count = 2;
+  c.lockstep = true;
+  c.limits = wide_limits();
+  const std::array<std::size_t, 4> bus{0, 0, 1, 1};
+  const std::array<std::uint32_t, 4> id{1, 2, 1, 2};
+  for (std::size_t j = 0; j < 4; ++j) {
+    c.joints[j].bus = bus[j];
+    c.joints[j].motor_id = id[j];
+  }
+  ASSERT_EQ(sim::validate(c), "");
+  sim::VirtualCanLink link0, link1;
+  std::array<hal::CanBus*, 2> buses{&link0.device(), &link1.device()};
+  sim::CanPlant plant(buses, c);
+  const hal::MitLimits lim = wide_limits();
+  std::vector<hal::CanFrame> rx;
+  for (std::size_t j = 0; j < 4; ++j)
+    (void)(bus[j] == 0 ? link0 : link1).host().send(hal::mit::make_special(id[j], hal::mit::Special::enter_motor_mode));
+  plant.service(0);
+  (void)drain(link0.host(), rx);
+  (void)drain(link1.host(), rx);
+
+  (void)link0.host().send(mit_command(1, 5.0, lim));  // round 1, bus 0
+  (void)link0.host().send(mit_command(2, 5.0, lim));
+  (void)link1.host().send(mit_command(1, 5.0, lim));  // round 1, bus 1
+  (void)link1.host().send(mit_command(2, 5.0, lim));
+  (void)link0.host().send(mit_command(1, -7.0, lim));  // round 2, bus 0, before the plant looked
+  (void)link0.host().send(mit_command(2, -7.0, lim));
+  plant.service(0);
+  EXPECT_EQ(plant.stats().rounds, 1U);
+  EXPECT_EQ(plant.stats().round_overruns, 0U);
+  EXPECT_NEAR(plant.last_torque()[0], 5.0, hal::mit::quantum(lim.t_min, lim.t_max, 12));  // round 1's, not round 2's
+  (void)link1.host().send(mit_command(1, -7.0, lim));  // round 2 completes with bus 1's commands
+  (void)link1.host().send(mit_command(2, -7.0, lim));
+  plant.service(0);
+  EXPECT_EQ(plant.stats().rounds, 2U);
+  EXPECT_EQ(plant.stats().round_overruns, 0U);
+  EXPECT_NEAR(plant.last_torque()[3], -7.0, hal::mit::quantum(lim.t_min, lim.t_max, 12));
+}
+
 TEST(CanPlantBuses, FourJointsOnTwoBusesAnswerEachOnItsOwnBus) {
   sim::CanPlantConfig c;
   c.joint_count = 4;
