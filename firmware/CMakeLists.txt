@@ -27,6 +27,7 @@ add_library(sslbpinn_fw STATIC
   src/rt_setup.cpp
   src/signal_guard.cpp
   src/control_loop.cpp
+  src/setpoint.cpp
   src/tick_csv.cpp
   src/telemetry_writer.cpp
   src/fw_resources.cpp
