@@ -17,6 +17,13 @@ target_link_libraries(sslbpinn_config PUBLIC sslbpinn_core sslbpinn_sim_hal PRIV
 target_compile_features(sslbpinn_config PUBLIC cxx_std_20)
 sslbpinn_warnings(sslbpinn_config)
 
+# Trajectories: the sources of [trajectory], the quintic segment, the set-point stream.
+add_library(sslbpinn_trajectory STATIC
+  src/setpoint.cpp)
+add_library(sslbpinn::trajectory ALIAS sslbpinn_trajectory)
+target_link_libraries(sslbpinn_trajectory PUBLIC sslbpinn_config Threads::Threads)
+sslbpinn_warnings(sslbpinn_trajectory)
+
 # The real-time runtime: configuration, supervisor, telemetry, statistics, loop and backends.
 add_library(sslbpinn_fw STATIC
   src/fw_config.cpp
@@ -27,7 +34,6 @@ add_library(sslbpinn_fw STATIC
   src/rt_setup.cpp
   src/signal_guard.cpp
   src/control_loop.cpp
-  src/setpoint.cpp
   src/tick_csv.cpp
   src/telemetry_writer.cpp
   src/fw_resources.cpp
@@ -40,7 +46,7 @@ foreach(N RANGE 1 8)
   target_sources(sslbpinn_fw PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/control_loop_${N}.cpp)
 endforeach()
 target_include_directories(sslbpinn_fw PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(sslbpinn_fw PUBLIC sslbpinn_config sslbpinn_hal Threads::Threads
+target_link_libraries(sslbpinn_fw PUBLIC sslbpinn_config sslbpinn_trajectory sslbpinn_hal Threads::Threads
   PRIVATE tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json CLI11::CLI11)
 sslbpinn_warnings(sslbpinn_fw)
 
