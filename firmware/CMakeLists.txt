@@ -19,9 +19,16 @@ sslbpinn_warnings(sslbpinn_config)
 
 # Trajectories: the sources of [trajectory], the quintic segment, the set-point stream.
 add_library(sslbpinn_trajectory STATIC
-  src/setpoint.cpp)
+  src/setpoint.cpp
+  src/cubic_spline.cpp
+  src/trajectory_limits.cpp
+  src/trajectory_csv.cpp
+  src/trajectory.cpp
+  src/udp_endpoint.cpp
+  src/setpoint_stream.cpp)
 add_library(sslbpinn::trajectory ALIAS sslbpinn_trajectory)
-target_link_libraries(sslbpinn_trajectory PUBLIC sslbpinn_config Threads::Threads)
+target_include_directories(sslbpinn_trajectory PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(sslbpinn_trajectory PUBLIC sslbpinn_config Threads::Threads PRIVATE nlohmann_json::nlohmann_json)
 sslbpinn_warnings(sslbpinn_trajectory)
 
 # The real-time runtime: configuration, supervisor, telemetry, statistics, loop and backends.
@@ -36,6 +43,7 @@ add_library(sslbpinn_fw STATIC
   src/control_loop.cpp
   src/tick_csv.cpp
   src/telemetry_writer.cpp
+  src/udp_state_sender.cpp
   src/fw_resources.cpp
   src/fw_app.cpp)
 add_library(sslbpinn::fw ALIAS sslbpinn_fw)

@@ -179,9 +179,11 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
       cfg.simulation.noise = true;
     }
     if (no_noise) cfg.simulation.noise = false;
-    firmware::validate(cfg, config_file.empty() ? std::string("command line")
-                            : overridden        ? config_file + " with the command line"
-                                                : config_file);
+    const std::string source = config_file.empty() ? std::string("command line")
+                               : overridden        ? config_file + " with the command line"
+                                                   : config_file;
+    firmware::validate(cfg, source);
+    check_trajectory(cfg, source);
 
     try {
       summary.seeds = parse_seeds(seeds_text);

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "sslbpinn/firmware/trajectory.hpp"
 #include "sslbpinn/hal/clock.hpp"
 
 namespace sslbpinn::simapp {
@@ -21,6 +22,11 @@ class MetricsSink final : public firmware::TickSink {
 
   void record(const firmware::TickRecord& r) noexcept override {
     if (!r.stepped) return;
+    // The metrics are those of tracking the trajectory: the approach to its start is left out.
+    if (r.approach) {
+      ++out_.metrics.approach_ticks;
+      return;
+    }
     Metrics& m = out_.metrics;
     for (std::size_t i = 0; i < 4; ++i) m.max_theta_norm_net[i] = std::max(m.max_theta_norm_net[i], r.theta[i]);
     acc_.add(r.truth);
@@ -70,8 +76,23 @@ firmware::FwConfig loop_config(const firmware::RuntimeConfig& config) {
     jc.position_min = -kInf;
   }
   c.safety.frozen_ticks = 0;
+  // The paper's set-up starts the plant where the paper does, with no approach; every other
+  // trajectory starts from the plant's pose through one.
+  if (!c.runtime.trajectory.approach.has_value())
+    c.runtime.trajectory.approach = config.trajectory.source != firmware::TrajectorySource::paper;
   c.weights.init_bound = config.simulation.weight_init_bound;
   return c;
+}
+
+void check_trajectory(const firmware::RuntimeConfig& config, const std::string& source) {
+  if (config.trajectory.source == firmware::TrajectorySource::stream)
+    throw firmware::ConfigError(source, "trajectory.source", "\"stream\"",
+                                "\"paper\", \"hold\", \"waypoints\", \"csv\" or \"multisine\" (set-points streamed at "
+                                "run time need sslbpinn-fw's real clock)");
+  std::vector<firmware::JointLimitsView> limits;
+  for (const firmware::JointConfig& j : loop_config(config).joints)
+    limits.push_back({j.name, j.position_min, j.position_max, j.velocity_max});
+  (void)firmware::make_trajectory(config.trajectory, limits, source);
 }
 
 RunResult run_experiment(const firmware::RuntimeConfig& config, const RunRequest& request) {

@@ -62,6 +62,11 @@ struct RunResult {
 // safety checks a real arm needs).
 [[nodiscard]] firmware::FwConfig loop_config(const firmware::RuntimeConfig& config);
 
+// Builds the configuration's trajectory for the plant's joints as every run will (a file read, every
+// point checked), so a bad one is refused before the first run. Throws ConfigError naming `source`;
+// source = "stream" is sslbpinn-fw's alone.
+void check_trajectory(const firmware::RuntimeConfig& config, const std::string& source);
+
 // config.controller.method is replaced by request.method.
 [[nodiscard]] RunResult run_experiment(const firmware::RuntimeConfig& config, const RunRequest& request);
 

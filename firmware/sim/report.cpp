@@ -92,6 +92,7 @@ json metrics_json(const Metrics& m) {
   j["max_theta_norm_G"] = m.max_theta_norm_net[3];
   j["loop_not_contracting"] = m.loop_not_contracting;
   j["ticks"] = m.ticks;
+  if (m.approach_ticks > 0) j["approach_ticks_left_out"] = m.approach_ticks;
   return j;
 }
 
@@ -181,9 +182,18 @@ json settings_json(const Summary& s) {
                      {"plant_substeps", so.plant_substeps},
                      {"q0", list(so.q0, q0)},
                      {"qd0", list(so.qd0, zero)},
-                     {"literal_typo", so.literal_typo},
+                     {"literal_typo", c.trajectory.literal_typo},
                      {"qdd_average_window", so.qdd_average_window},
                      {"weight_init_bound", so.weight_init_bound}};
+  // Only where it differs from the paper's set-up, so every paper-set-up summary stays as it was.
+  const firmware::TrajectoryConfig& tr = c.trajectory;
+  const bool approach = tr.approach.value_or(tr.source != firmware::TrajectorySource::paper);
+  if (tr.source != firmware::TrajectorySource::paper || approach)
+    j["trajectory"] = {{"source", firmware::to_string(tr.source)},
+                       {"file", tr.file.empty() ? json(nullptr) : json(tr.file)},
+                       {"approach", approach},
+                       {"metrics", approach ? "the approach to the trajectory's start is left out (approach_ticks_left_out)"
+                                            : "every tick"}};
   j["wall_seconds"] = s.wall_seconds;
   j["threads"] = s.threads;
   return j;
@@ -333,6 +343,14 @@ void print_table(std::ostream& out, const Summary& s) {
       << (so.noise ? fmt(6, so.snr_db) + " dB SNR noise" : std::string("no noise")) << ", plant "
       << (s.preset == "paper-levels" ? "without Coulomb friction (paper-levels)" : "as stated (model)")
       << (s.weights_in.empty() ? "" : ", initial weights from " + s.weights_in) << "\n";
+  const firmware::TrajectoryConfig& tr = s.config.trajectory;
+  if (tr.source != firmware::TrajectorySource::paper || tr.approach.value_or(false)) {
+    long approach_ticks = 0;
+    for (const RunResult& r : s.runs) approach_ticks = std::max(approach_ticks, r.metrics.approach_ticks);
+    out << "trajectory: " << firmware::to_string(tr.source) << (tr.file.empty() ? "" : " (" + tr.file + ")")
+        << "; the approach to its start (" << fmt(3, static_cast<double>(approach_ticks) / so.rate)
+        << " s at most) is left out of the metrics\n";
+  }
   out << "RMS over the run of " << (pe ? "all entries (per entry)" : "the norm") << "; ours: mean +- sd over seeds; "
       << "impr. = (baseline - SS-LbPINN) / baseline in %\n\n";
 

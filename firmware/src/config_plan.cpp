@@ -1,9 +1,12 @@
 // The start plan of a configuration (see config_plan.hpp).
 #include "sslbpinn/firmware/config_plan.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdarg>
 #include <cstdio>
 
+#include "sslbpinn/firmware/trajectory.hpp"
 
 namespace sslbpinn::firmware {
 namespace {
@@ -91,6 +94,68 @@ std::string format_plan(const FwConfig& c, const std::string& source) {
   const std::string every = c.telemetry.csv.empty() ? "" : printf_text(" every %d ticks", c.telemetry.decimation);
   p += printf_text("telemetry: csv %s%s, status line %s\n", or_none(c.telemetry.csv).c_str(), every.c_str(),
                    c.telemetry.status ? "on" : "off");
+  return p;
+}
+
+std::string format_trajectory_plan(const FwConfig& c, const std::vector<double>& from) {
+  const TrajectoryConfig& tc = c.runtime.trajectory;
+  const int n = static_cast<int>(c.joints.size());
+  JointValues vmax{}, amax{};
+  approach_limits(tc, n, vmax, amax);
+  const bool approach = tc.approach.value_or(true);
+  std::string p;
+  if (tc.source == TrajectorySource::stream) {
+    p += printf_text("trajectory: stream: set-points from udp %s, playback %s behind the newest, a hold after %s "
+                     "without one\n",
+                     tc.udp.c_str(), seconds_text(tc.stream_delay).c_str(), seconds_text(tc.stream_timeout).c_str());
+    p += "  the arm holds the pose measured at enable until the first set-point, then approaches it\n";
+    return p;
+  }
+  const std::unique_ptr<Trajectory> t = make_trajectory(tc, joint_limits(c), "configuration");
+  const TrajectorySummary s = summarize(*t, kPlanHorizon);
+  std::string what(s.kind);
+  if (tc.source == TrajectorySource::csv) what += " " + tc.file + (tc.after_end == AfterEnd::loop ? ", looped" : "");
+  if (tc.source == TrajectorySource::waypoints) what += printf_text(" (%zu)", tc.waypoints.size());
+  const std::string duration = std::isfinite(s.duration)
+                                   ? printf_text("%s s, then holds its last pose", format_double(s.duration).c_str())
+                                   : printf_text("no end (sampled over its first %g s)", kPlanHorizon);
+  p += printf_text("trajectory: %s, %s\n", what.c_str(), duration.c_str());
+  if (tc.source == TrajectorySource::hold) {
+    p += "  the pose measured at enable, held (no approach needed)\n";
+    return p;
+  }
+  p += printf_text("  %-12s %20s %16s %18s\n", "joint", "q range [rad]", "peak |qd| [rad/s]", "peak |qdd| [rad/s^2]");
+  for (int j = 0; j < n; ++j) {
+    const auto u = static_cast<std::size_t>(j);
+    p += printf_text("  %-12s %20s %16.4g %18.4g\n", c.joints[u].name.c_str(),
+                     printf_text("[%.4g, %.4g]", s.q_min[u], s.q_max[u]).c_str(), s.peak_velocity[u],
+                     s.peak_acceleration[u]);
+  }
+  if (!approach) {
+    p += "approach: off (trajectory.approach = false): the trajectory starts at the measured pose as it is\n";
+    return p;
+  }
+  std::string limits;
+  for (int j = 0; j < n; ++j)
+    limits += printf_text("%s%s %g rad/s %g rad/s^2", j == 0 ? "" : ", ", c.joints[static_cast<std::size_t>(j)].name.c_str(),
+                          vmax[static_cast<std::size_t>(j)], amax[static_cast<std::size_t>(j)]);
+  p += printf_text("approach: from the measured pose to the trajectory's start within %s\n", limits.c_str());
+  if (!from.empty()) {
+    Setpoint a, b;
+    for (int j = 0; j < n; ++j) a.q[static_cast<std::size_t>(j)] = from[static_cast<std::size_t>(j)];
+    t->restart(a.q);
+    t->sample(0.0, b);
+    double far = 0.0;
+    std::size_t which = 0;
+    for (std::size_t j = 0; j < static_cast<std::size_t>(n); ++j)
+      if (std::abs(b.q[j] - a.q[j]) > far) {
+        far = std::abs(b.q[j] - a.q[j]);
+        which = j;
+      }
+    const double T = quintic_duration(n, a, b, vmax, amax);
+    p += printf_text("  from --from: %s s, %.4g rad at most (%s)\n", format_double(std::round(T * 1e3) / 1e3).c_str(),
+                     far, c.joints[which].name.c_str());
+  }
   return p;
 }
 

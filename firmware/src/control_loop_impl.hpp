@@ -5,12 +5,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <optional>
 
 #include "sslbpinn/core/controller.hpp"
-#include "sslbpinn/core/trajectory.hpp"
 #include "sslbpinn/firmware/control_loop.hpp"
+#include "sslbpinn/firmware/trajectory.hpp"
 #include "sslbpinn/sim_hal/sim_actuators.hpp"
 
 namespace sslbpinn::firmware {
@@ -71,8 +72,11 @@ class ControlLoopN final : public ControlLoop {
         clock_(&k),
         sink_(o.sink),
         controller_(std::make_unique<Ctl>(controller_config<N>(c.runtime.controller))),
-        trajectory_(typename core::PaperTrajectory<N>::Options{.literal_typo = c.runtime.simulation.literal_typo}),
-        supervisor_(limits(c)),
+        owned_trajectory_(o.trajectory != nullptr ? nullptr : own_trajectory(c, o.limp)),
+        trajectory_(o.trajectory != nullptr ? o.trajectory : owned_trajectory_.get()),
+        approach_on_(approach_enabled(c)),
+        limp_(o.limp),
+        supervisor_(limits(c, o.limp)),
         period_ns_(std::llround(1e9 / c.loop.rate)),
         period_s_(1.0 / c.loop.rate),
         read_timeout_ns_(std::llround(c.loop.read_timeout * 1e9 / c.loop.rate)),
@@ -126,6 +130,8 @@ class ControlLoopN final : public ControlLoop {
     publish_transitions();
     stop_pending_ = !st.ok();
     just_enabled_ = st.ok();
+    // Every enable starts the motion again from the pose the next read measures.
+    if (st.ok()) phase_ = Phase::start;
     return st.ok();
   }
 
@@ -164,14 +170,15 @@ class ControlLoopN final : public ControlLoop {
     // simulation's numbers to the bit.
     const double dt = static_cast<double>(std::min<std::int64_t>(periods, cfg_.safety.max_dt_periods)) * period_s_;
     const double t = static_cast<double>((deadline_ns - start_ns_) / period_ns_) * period_s_;
-    const core::DesiredSample<N> d = trajectory_.sample(t);
-    core::Vec<N> tau = core::Vec<N>::Zero();
     const bool running = supervisor_.state() == SupervisorState::running;
+    if (running && phase_ == Phase::start && finite && !limp_) begin_motion(in.q, deadline_ns);
+    const core::DesiredSample<N> d = desired(deadline_ns, running);
+    core::Vec<N> tau = core::Vec<N>::Zero();
     if (running && in.stale_mask != 0) stats_.stale_ticks.fetch_add(1, std::memory_order_relaxed);
     // Non-finite feedback never reaches the controller (its weights would be lost for good); stale
     // feedback does, up to the supervisor's stale_ticks. After a stall nothing is computed.
     const bool stall = missed > cfg_.safety.stall_periods;
-    const bool step = running && finite && !stall;
+    const bool step = running && finite && !stall && !limp_;
 
     TickRecord& rec = record_;
     rec = TickRecord{};
@@ -219,6 +226,7 @@ class ControlLoopN final : public ControlLoop {
     rec.dt = dt;
     rec.state = supervisor_.state();
     rec.stepped = step;
+    rec.approach = phase_ == Phase::approach || trajectory_->approaching();
     rec.stale_mask = in.stale_mask;
     for (int j = 0; j < N; ++j) {
       const auto u = static_cast<std::size_t>(j);
@@ -325,7 +333,99 @@ class ControlLoopN final : public ControlLoop {
     return std::vector<double>(src.data(), src.data() + src.size());
   }
 
-  static typename Supervisor::Limits limits(const FwConfig& c) {
+  enum class Phase : std::uint8_t { start, approach, track };
+
+  // The configuration's trajectory; limp, a hold (nothing is tracked, the set-point is only recorded).
+  static std::unique_ptr<Trajectory> own_trajectory(const FwConfig& c, bool limp) {
+    if (!limp) return make_trajectory(c.runtime.trajectory, joint_limits(c), "configuration");
+    TrajectoryConfig hold;
+    hold.source = TrajectorySource::hold;
+    return make_trajectory(hold, joint_limits(c), "configuration");
+  }
+
+  // On unless switched off (sslbpinn-sim switches it off for the paper's set-up: loop_config).
+  static bool approach_enabled(const FwConfig& c) { return c.runtime.trajectory.approach.value_or(true); }
+
+  // The first tick after an enable: the trajectory restarts from the measured pose and, with the
+  // approach on, a quintic takes the set-point from there (at rest) to the trajectory's first
+  // sample within the approach limits; the trajectory's clock starts when it ends.
+  void begin_motion(const std::array<double, static_cast<std::size_t>(N)>& q, std::int64_t deadline_ns) noexcept {
+    JointValues measured{};
+    std::copy(q.begin(), q.end(), measured.begin());
+    trajectory_->restart(measured);
+    Setpoint first;
+    trajectory_->sample(0.0, first);
+    phase_ = Phase::track;
+    track_start_ns_ = deadline_ns;
+    if (!approach_on_) return;
+    JointValues vmax{}, amax{};
+    approach_limits(cfg_.runtime.trajectory, N, vmax, amax);
+    Setpoint from;
+    double distance = 0.0;
+    int farthest = 0;
+    for (int j = 0; j < N; ++j) {
+      const auto u = static_cast<std::size_t>(j);
+      from.q[u] = measured[u];
+      if (std::abs(first.q[u] - measured[u]) > distance) {
+        distance = std::abs(first.q[u] - measured[u]);
+        farthest = j;
+      }
+    }
+    const double T = quintic_duration(N, from, first, vmax, amax);
+    const std::string_view kind = trajectory_->kind();
+    if (T <= 0.0 && kind == "hold") return;  // a hold starts where the arm is, by its nature: nothing to say
+    char text[160];
+    if (T > 0.0) {
+      std::snprintf(text, sizeof text, "approach: %.3f s to the start of the %.*s trajectory, %.4f rad at most (%s)",
+                    T, static_cast<int>(kind.size()), kind.data(), distance,
+                    cfg_.joints[static_cast<std::size_t>(farthest)].name.c_str());
+    } else {
+      std::snprintf(text, sizeof text, "no approach: the arm is at the start of the %.*s trajectory",
+                    static_cast<int>(kind.size()), kind.data());
+    }
+    supervisor_.notice(tick_, text);
+    publish_transitions();
+    if (T <= 0.0) return;
+    approach_ = QuinticSegment(N, from, first, T);
+    approach_start_ns_ = deadline_ns;
+    phase_ = Phase::approach;
+  }
+
+  // The set-point of the tick at deadline_ns: the approach's, then the trajectory's on its own clock
+  // (whole periods since it started, so the simulation's paper set-up computes the same numbers
+  // whether or not it ran an approach first).
+  // Out of running (a safe-stop) the phase stands still: the next enable starts the motion anew.
+  core::DesiredSample<N> desired(std::int64_t deadline_ns, bool running) noexcept {
+    Setpoint p;
+    if (phase_ == Phase::approach) {
+      const double s = static_cast<double>((deadline_ns - approach_start_ns_) / period_ns_) * period_s_;
+      if (s < approach_.duration() || !running) {
+        approach_.sample(s, p);
+        return to_desired(p);
+      }
+      phase_ = Phase::track;
+      track_start_ns_ = deadline_ns;
+      supervisor_.notice(tick_, "approach done: tracking starts");
+      publish_transitions();
+    }
+    const double tt = phase_ == Phase::track
+                          ? static_cast<double>((deadline_ns - track_start_ns_) / period_ns_) * period_s_
+                          : 0.0;
+    trajectory_->sample(tt, p);
+    return to_desired(p);
+  }
+  static core::DesiredSample<N> to_desired(const Setpoint& p) noexcept {
+    core::DesiredSample<N> d;
+    for (int j = 0; j < N; ++j) {
+      const auto u = static_cast<std::size_t>(j);
+      d.q(j) = p.q[u];
+      d.qd(j) = p.qd[u];
+      d.qdd(j) = p.qdd[u];
+    }
+    return d;
+  }
+
+  static typename Supervisor::Limits limits(const FwConfig& c, bool limp) {
     typename Supervisor::Limits l;
     l.stale_ticks = c.safety.stale_ticks;
     l.overrun_budget = c.safety.overrun_budget;
@@ -342,6 +442,12 @@ class ControlLoopN final : public ControlLoop {
       l.position_min[j] = jc.position_min;
       l.position_max[j] = jc.position_max;
       std::snprintf(l.names[j].data(), l.names[j].size(), "%s", jc.name.c_str());
+      if (limp) {
+        constexpr double kInf = std::numeric_limits<double>::infinity();
+        l.tracking_error_max[j] = 0.0;
+        l.velocity_max[j] = l.position_max[j] = kInf;
+        l.position_min[j] = -kInf;
+      }
     }
     return l;
   }
@@ -361,7 +467,14 @@ class ControlLoopN final : public ControlLoop {
   // is chosen: on the heap, not in the loop object.
   std::unique_ptr<Ctl> controller_;
   std::unique_ptr<typename Ctl::LoopSolveWorkspace> loop_ws_;
-  core::PaperTrajectory<N> trajectory_;
+  std::unique_ptr<Trajectory> owned_trajectory_;
+  Trajectory* trajectory_;
+  bool approach_on_;
+  bool limp_;
+  Phase phase_ = Phase::start;
+  QuinticSegment approach_;
+  std::int64_t approach_start_ns_ = 0;
+  std::int64_t track_start_ns_ = 0;  // t = 0 of the trajectory
   Supervisor supervisor_;
   std::optional<TruthProbe<N>> truth_;
   TickRecord record_{};
@@ -369,7 +482,7 @@ class ControlLoopN final : public ControlLoop {
   double period_s_;
   std::int64_t read_timeout_ns_;
   std::int64_t max_age_ns_;       // older feedback is stale
-  std::int64_t start_ns_ = 0;     // t = 0 of the trajectory
+  std::int64_t start_ns_ = 0;     // t = 0 of the run
   std::int64_t tick_ = 0;
   std::int64_t prev_wake_ns_ = -1;
   std::uint64_t transitions_seen_ = 0;

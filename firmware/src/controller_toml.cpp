@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <span>
 #include <sstream>
 #include <utility>
@@ -39,6 +40,10 @@ constexpr ValueRange kAverageWindowRange{0.0, 10.0, true, "s"};
 constexpr ValueRange kLinkMassRange{0.0, 1e4, true, "kg"};
 constexpr ValueRange kLinkLengthRange{0.0, 100.0, true, "m"};
 constexpr ValueRange kLinkInertiaRange{0.0, 1e4, true, "kg m^2"};
+constexpr ValueRange kApproachVelocityRange{0.0, 100.0, true, "rad/s"};
+constexpr ValueRange kApproachAccelerationRange{0.0, 1000.0, true, "rad/s^2"};
+constexpr ValueRange kStreamTimeoutRange{0.0, 10.0, true, "s"};
+constexpr ValueRange kStreamDelayRange{0.0, 1.0, false, "s"};
 
 constexpr const char* kTwoLinkKeys[] = {"p1", "p2", "p3", "fd1", "fd2", "fs1", "fs2", "g1", "g2"};
 constexpr const char* kPlanarKeys[] = {"links", "mass", "length", "com", "inertia", "viscous", "coulomb"};
@@ -100,6 +105,99 @@ void check_count(const std::vector<double>& v, int joints, const std::string& so
                     "an array of " + std::to_string(joints) + " numbers, one per joint");
 }
 
+
+// A per-joint number list that may also be written as one number for every joint.
+void number_or_list(TableReader& r, const toml::table* t, const char* key, std::vector<double>& out) {
+  if (t != nullptr) {
+    if (const toml::node* n = t->get(key); n != nullptr && (n->is_floating_point() || n->is_integer())) {
+      double v = 0.0;
+      r.number(key, v);
+      out.assign(1, v);
+      return;
+    }
+  }
+  r.number_list(key, out, kMaxConfigJoints);
+}
+
+// An array of per-joint number lists (multisine): one list (possibly empty) per joint.
+std::vector<std::vector<double>> list_of_lists(const toml::node& n, const char* key, const std::string& source) {
+  const std::string allowed = "an array of 1 to " + std::to_string(kMaxConfigJoints) +
+                              " arrays of at most 64 numbers (one per joint, e.g. [[0.2, 0.1], [0.3]])";
+  const toml::array* a = n.as_array();
+  if (a == nullptr || a->empty() || a->size() > static_cast<std::size_t>(kMaxConfigJoints))
+    throw ConfigError(source, std::string("trajectory.") + key, node_text(n), allowed);
+  std::vector<std::vector<double>> out;
+  for (const toml::node& row : *a) {
+    const toml::array* ra = row.as_array();
+    if (ra == nullptr || ra->size() > 64) throw ConfigError(source, std::string("trajectory.") + key, node_text(n), allowed);
+    std::vector<double> v;
+    for (const toml::node& e : *ra) {
+      if (const auto* f = e.as_floating_point()) {
+        v.push_back(f->get());
+      } else if (const auto* i = e.as_integer()) {
+        v.push_back(static_cast<double>(i->get()));
+      } else {
+        throw ConfigError(source, std::string("trajectory.") + key, node_text(n), allowed);
+      }
+    }
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
+// [trajectory] (trajectory_config.hpp). Per-source checks against the joints (counts, limits,
+// times) are make_trajectory's, at load.
+void read_trajectory(const toml::table* t, const std::string& source, TrajectoryConfig& out) {
+  TableReader r(t, "trajectory", source);
+  r.choice("source", out.source,
+           {{"paper", TrajectorySource::paper},
+            {"hold", TrajectorySource::hold},
+            {"waypoints", TrajectorySource::waypoints},
+            {"csv", TrajectorySource::csv},
+            {"multisine", TrajectorySource::multisine},
+            {"stream", TrajectorySource::stream}});
+  r.boolean("literal_typo", out.literal_typo);
+  if (r.has("approach")) {
+    bool approach = true;
+    r.boolean("approach", approach);
+    out.approach = approach;
+  } else {
+    (void)r.node("approach");  // listed among the known keys
+  }
+  number_or_list(r, t, "approach_velocity", out.approach_velocity);
+  number_or_list(r, t, "approach_acceleration", out.approach_acceleration);
+  if (r.has("file")) out.base_dir = std::filesystem::path(source).parent_path();  // relative to the configuration
+  r.text("file", out.file);
+  r.choice("after_end", out.after_end, {{"hold", AfterEnd::hold}, {"loop", AfterEnd::loop}});
+  r.number_list("centre", out.centre, kMaxConfigJoints);
+  if (const toml::node* n = r.node("amplitudes")) out.amplitudes = list_of_lists(*n, "amplitudes", source);
+  if (const toml::node* n = r.node("frequencies")) out.frequencies = list_of_lists(*n, "frequencies", source);
+  if (const toml::node* n = r.node("phases")) out.phases = list_of_lists(*n, "phases", source);
+  r.text("udp", out.udp);
+  r.number("stream_timeout", out.stream_timeout);
+  r.number("stream_delay", out.stream_delay);
+  if (const toml::node* n = r.node("waypoints")) {
+    const toml::array* a = n->as_array();
+    const std::string allowed = "an array of 1 to 10000 tables {t = seconds, q = [one per joint], qd = [optional]}";
+    if (a == nullptr || a->empty() || a->size() > 10000 || !a->is_array_of_tables())
+      throw ConfigError(source, "trajectory.waypoints", node_text(*n), allowed);
+    out.waypoints.clear();
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const std::string name = "trajectory.waypoints[" + std::to_string(i + 1) + "]";
+      Waypoint w;
+      w.t = std::numeric_limits<double>::quiet_NaN();
+      TableReader wr((*a)[i].as_table(), name, source);
+      wr.number("t", w.t);
+      wr.number_list("q", w.q, kMaxConfigJoints);
+      wr.number_list("qd", w.qd, kMaxConfigJoints);
+      wr.reject_unknown();
+      if (std::isnan(w.t)) throw ConfigError(source, name + ".t", "missing", "the arrival time [s] from the trajectory's start");
+      if (w.q.empty()) throw ConfigError(source, name + ".q", "missing", "one position [rad] per joint");
+      out.waypoints.push_back(std::move(w));
+    }
+  }
+  r.reject_unknown();
+}
 }  // namespace
 
 std::string_view to_string(sim::ArmModelKind k) noexcept {
@@ -126,6 +224,20 @@ std::string_view to_string(core::SignFunction v) noexcept {
 std::string_view to_string(core::RegressorNorm v) noexcept {
   return v == core::RegressorNorm::induced_2 ? "induced_2" : "frobenius";
 }
+
+std::string_view to_string(TrajectorySource v) noexcept {
+  switch (v) {
+    case TrajectorySource::paper: return "paper";
+    case TrajectorySource::hold: return "hold";
+    case TrajectorySource::waypoints: return "waypoints";
+    case TrajectorySource::csv: return "csv";
+    case TrajectorySource::multisine: return "multisine";
+    case TrajectorySource::stream: return "stream";
+  }
+  return "?";
+}
+
+std::string_view to_string(AfterEnd v) noexcept { return v == AfterEnd::hold ? "hold" : "loop"; }
 
 std::string read_text_file(const std::filesystem::path& file, std::size_t max_bytes) {
   const auto refuse = [&](const std::string& why) { throw ConfigError(file.string(), "", why, "a readable file"); };
@@ -175,13 +287,13 @@ RuntimeConfig parse_config(std::string_view text, const std::string& source, con
 
 RuntimeConfig detail::read_config_tables(const toml::table& root, const std::string& source,
                                          const RuntimeConfig& base) {
-  static const char* const kTables[] = {"gains", "projection", "options", "plant", "simulation", "weights"};
+  static const char* const kTables[] = {"gains", "projection", "options", "plant", "simulation", "trajectory", "weights"};
   for (auto&& [k, v] : root) {
     bool known = false;
     for (const char* t : kTables) known = known || k.str() == t;
     if (!known || !v.is_table())
       throw ConfigError(source, std::string(k.str()), node_text(v),
-                        "the tables [gains], [projection], [options], [plant], [simulation], [weights]");
+                        "the tables [gains], [projection], [options], [plant], [simulation], [trajectory], [weights]");
   }
 
   RuntimeConfig c = base;
@@ -253,7 +365,13 @@ RuntimeConfig detail::read_config_tables(const toml::table& root, const std::str
     r.integer("plant_substeps", s.plant_substeps, 1, 1000);
     r.number_list("q0", s.q0, kMaxConfigJoints);
     r.number_list("qd0", s.qd0, kMaxConfigJoints);
-    r.boolean("literal_typo", s.literal_typo);
+    // Deprecated name of trajectory.literal_typo.
+    if (r.has("literal_typo") && root["trajectory"].as_table() != nullptr &&
+        root["trajectory"].as_table()->get("literal_typo") != nullptr)
+      throw ConfigError(source, "simulation.literal_typo",
+                        detail::node_text(*root["simulation"].as_table()->get("literal_typo")),
+                        "trajectory.literal_typo alone (simulation.literal_typo is its deprecated name)");
+    r.boolean("literal_typo", c.trajectory.literal_typo);
     r.number("qdd_average_window", s.qdd_average_window);
     // Deprecated name of weights.init_bound, the key sslbpinn-fw has.
     if (r.has("weight_init_bound") && root["weights"].as_table() != nullptr &&
@@ -264,6 +382,7 @@ RuntimeConfig detail::read_config_tables(const toml::table& root, const std::str
     r.number("weight_init_bound", s.weight_init_bound);
     r.reject_unknown();
   }
+  read_trajectory(root["trajectory"].as_table(), source, c.trajectory);
   {
     TableReader r(root["weights"].as_table(), "weights", source);
     r.number("init_bound", c.simulation.weight_init_bound);
@@ -337,6 +456,19 @@ void validate(const RuntimeConfig& c, const std::string& source, int joints) {
   for (double v : s.qd0) check_range(kAngularVelocityRange, v, source, "simulation.qd0");
   check_range(kAverageWindowRange, s.qdd_average_window, source, "simulation.qdd_average_window");
   check_range(kWeightInitBoundRange, s.weight_init_bound, source, "weights.init_bound");
+
+  const TrajectoryConfig& t = c.trajectory;
+  // One number for every joint, or one per joint.
+  if (t.approach_velocity.size() > 1) check_count(t.approach_velocity, joints, source, "trajectory.approach_velocity");
+  for (double v : t.approach_velocity) check_range(kApproachVelocityRange, v, source, "trajectory.approach_velocity");
+  if (t.approach_acceleration.size() > 1)
+    check_count(t.approach_acceleration, joints, source, "trajectory.approach_acceleration");
+  for (double v : t.approach_acceleration)
+    check_range(kApproachAccelerationRange, v, source, "trajectory.approach_acceleration");
+  check_range(kStreamTimeoutRange, t.stream_timeout, source, "trajectory.stream_timeout");
+  check_range(kStreamDelayRange, t.stream_delay, source, "trajectory.stream_delay");
+  if (t.source == TrajectorySource::csv && t.file.empty())
+    throw ConfigError(source, "trajectory.file", "missing", "the CSV file of t, q_1 .. q_N rows (source = \"csv\")");
 }
 
 }  // namespace sslbpinn::firmware

@@ -17,8 +17,12 @@
 #include "sslbpinn/firmware/fw_resources.hpp"
 #include "sslbpinn/firmware/output_file.hpp"
 #include "sslbpinn/firmware/rt_setup.hpp"
+#include "sslbpinn/firmware/setpoint_stream.hpp"
 #include "sslbpinn/firmware/signal_guard.hpp"
 #include "sslbpinn/firmware/telemetry_writer.hpp"
+#include "sslbpinn/firmware/trajectory.hpp"
+#include "sslbpinn/firmware/udp_endpoint.hpp"
+#include "sslbpinn/firmware/udp_state_sender.hpp"
 #include "sslbpinn/hal/socketcan_bus.hpp"
 #include "sslbpinn/hal/stop_frames.hpp"
 
@@ -40,6 +44,27 @@ WeightSet initial_weights(const FwConfig& cfg) {
   return w;
 }
 
+// --from q1,..,qN: one finite angle per joint (empty text: none).
+std::vector<double> parse_pose(const std::string& text, std::size_t joints) {
+  std::vector<double> q;
+  if (text.empty()) return q;
+  const std::string allowed = std::to_string(joints) + " comma-separated angles [rad], one per joint";
+  std::size_t at = 0;
+  for (;;) {
+    const std::size_t comma = text.find(',', at);
+    const std::string item = text.substr(at, comma == std::string::npos ? std::string::npos : comma - at);
+    char* end = nullptr;
+    const double v = std::strtod(item.c_str(), &end);
+    if (item.empty() || end != item.c_str() + item.size() || !kAngleRange.contains(v))
+      throw ConfigError("command line", "--from", text, allowed + " in " + kAngleRange.text());
+    q.push_back(v);
+    if (comma == std::string::npos) break;
+    at = comma + 1;
+  }
+  if (q.size() != joints) throw ConfigError("command line", "--from", text + " (" + std::to_string(q.size()) + " values)", allowed);
+  return q;
+}
+
 int exit_code(const SupervisorStatus& s) {
   if (s.state() == SupervisorState::fault) return kExitFault;
   const StopReason r = s.reason();
@@ -53,7 +78,8 @@ int run_fw(int argc, char** argv) {
   CLI::App app{"sslbpinn-fw: the SS-LbPINN controller in a real-time loop (in-process plant or CAN motors)"};
   std::string config_file, bus, csv, stats_json_file, weights_in, weights_out;
   double duration = 0.0, rate = 0.0;
-  bool no_rt = false, quiet = false;
+  bool no_rt = false, quiet = false, limp = false;
+  std::string from_text;
   const CLI::Validator path = cli::path();
   std::string check_file;
   auto* o_config =
@@ -65,6 +91,12 @@ int run_fw(int argc, char** argv) {
                  "device and writes nothing")
       ->check(path)
       ->excludes(o_config);
+  app.add_option("--from", from_text,
+                 "with --check-config: also plan the approach from this pose, q1,..,qN [rad] (one per joint)");
+  app.add_flag("--limp", limp,
+               "calibration: enable the drives at zero torque (MIT: kp = kd = t = 0; ODrive: idle, estimates "
+               "streaming) and print each joint's position and velocity (after sign, gear ratio and zero_offset) "
+               "5 times a second until stopped; no controller, no trajectory, no limits but the feedback checks");
   auto* o_bus = app.add_option("--bus", bus, "sim | can:IFACE (e.g. can:vcan0, can:can0); overrides bus.interface");
   auto* o_duration = app.add_option("--duration", duration, "stop by itself after S seconds (loop.duration)")
                         ->check(cli::number_in(kLoopDurationRange));
@@ -115,10 +147,14 @@ int run_fw(int argc, char** argv) {
     if (!weights_in.empty()) cfg.weights.initial = weights_in;
     if (!weights_out.empty()) cfg.weights.save = weights_out;
     if (quiet) cfg.telemetry.status = false;
+    if (!from_text.empty() && !check_only)
+      throw ConfigError("command line", "--from", from_text, "only with --check-config");
+    const std::vector<double> from = parse_pose(from_text, cfg.joints.size());
     validate(cfg, src);
     if (check_only) {
       (void)initial_weights(cfg);
       std::fputs(format_plan(cfg, src).c_str(), stdout);
+      std::fputs(format_trajectory_plan(cfg, from).c_str(), stdout);
       return kExitOk;
     }
   } catch (const ConfigError& e) {
@@ -161,7 +197,45 @@ int run_fw(int argc, char** argv) {
     backend = std::move(arm).value();
   }
 
-  std::unique_ptr<ControlLoop> loop = make_control_loop(cfg, *backend, clock);
+  if (limp && !backend->set_limp(true)) {
+    std::fprintf(stderr, "sslbpinn-fw: --limp: the %.*s actuators cannot go limp\n",
+                 static_cast<int>(backend->name().size()), backend->name().data());
+    return kExitRuntime;
+  }
+  // The set-point stream: its socket bound before anything moves, its thread started with the loop.
+  const auto stream_ring = std::make_unique<SetpointRing>();  // 1024 set-points: not on the stack
+  StreamCounters stream_counters;
+  std::unique_ptr<SetpointReceiver> receiver;
+  std::unique_ptr<Trajectory> stream;
+  const TrajectoryConfig& tc = cfg.runtime.trajectory;
+  const int joints = static_cast<int>(cfg.joints.size());
+  if (tc.source == TrajectorySource::stream && !limp) {
+    try {
+      const std::vector<JointLimitsView> lim = joint_limits(cfg);
+      receiver = std::make_unique<SetpointReceiver>(parse_udp_endpoint(tc.udp, config_file, "trajectory.udp"), joints,
+                                                    lim, *stream_ring, stream_counters);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "sslbpinn-fw: trajectory.udp: %s\n", e.what());
+      return kExitRuntime;
+    }
+    JointValues vmax{}, amax{};
+    approach_limits(tc, joints, vmax, amax);
+    stream = make_stream_trajectory(joints, *stream_ring, stream_counters, vmax, amax, tc.stream_timeout, tc.stream_delay);
+  }
+  std::unique_ptr<UdpStateSender> state_udp;
+  if (!cfg.telemetry.udp.empty()) {
+    try {
+      std::vector<std::string> names;
+      for (const JointConfig& j : cfg.joints) names.push_back(j.name);
+      state_udp = std::make_unique<UdpStateSender>(parse_udp_endpoint(cfg.telemetry.udp, config_file, "telemetry.udp"),
+                                                   std::move(names), cfg.telemetry.udp_decimation);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "sslbpinn-fw: telemetry.udp: %s\n", e.what());
+      return kExitRuntime;
+    }
+  }
+  std::unique_ptr<ControlLoop> loop =
+      make_control_loop(cfg, *backend, clock, LoopOptions{.trajectory = stream.get(), .limp = limp});
   try {
     loop->set_weights(initial_weights(cfg));
   } catch (const ConfigError& e) {
@@ -171,7 +245,10 @@ int run_fw(int argc, char** argv) {
 
   std::unique_ptr<TelemetryWriter> writer;
   try {
-    writer = std::make_unique<TelemetryWriter>(cfg, *loop, stderr);
+    TelemetryOptions topt;
+    if (limp) topt.pose_lines = stdout;
+    topt.state_udp = state_udp.get();
+    writer = std::make_unique<TelemetryWriter>(cfg, *loop, stderr, topt);
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "sslbpinn-fw: %s\n", e.what());
     return kExitRuntime;
@@ -196,14 +273,24 @@ int run_fw(int argc, char** argv) {
     signals.add_crash_stop(sockets[i].native_handle(), hal::encode_stop_frames(arm_config, i).view());
   std::fprintf(stderr, "sslbpinn-fw: %s\n", signals.summary().c_str());
 
+  if (receiver) receiver->start();
   if (loop->enable()) loop->run(requests);
   loop->finish_safe_stop();
+  if (receiver) receiver->stop();
   writer->stop();
 
   const SupervisorStatus& sup = loop->supervisor();
   std::string counter_lines;
   for (const auto& [k, v] : backend->counter_list())
     counter_lines += std::string(backend->name()) + "." + k + "=" + std::to_string(v) + "\n";
+  if (stream) {
+    std::string line = "stream:";
+    for (const auto& [k, v] : list_counters(stream_counters)) line += " " + std::string(k) + "=" + std::to_string(v);
+    std::fprintf(stderr, "%s\n", line.c_str());
+  }
+  if (state_udp)
+    std::fprintf(stderr, "telemetry: udp %s: %llu datagrams, %llu send errors\n", cfg.telemetry.udp.c_str(),
+                 static_cast<unsigned long long>(state_udp->sent()), static_cast<unsigned long long>(state_udp->send_errors()));
   std::fputs(loop->stop_log().c_str(), stderr);
   std::fputs(stats_text(loop->stats()).c_str(), stderr);
   std::fprintf(stderr, "supervisor: %s (%s)  rms |e| %.5f rad  telemetry dropped %llu\n%s",
@@ -238,6 +325,14 @@ int run_fw(int argc, char** argv) {
                                         {"rows_missing", writer->rows_dropped()},
                                         {"error", writer->csv_error().empty() ? nlohmann::json(nullptr)
                                                                               : nlohmann::json(writer->csv_error())}};
+    if (stream) {
+      nlohmann::json& sc = extra["stream"] = nlohmann::json::object();
+      for (const auto& [k, v] : list_counters(stream_counters)) sc[std::string(k)] = v;
+    }
+    extra["telemetry_udp"] = state_udp ? nlohmann::json{{"address", cfg.telemetry.udp},
+                                                         {"datagrams", state_udp->sent()},
+                                                         {"send_errors", state_udp->send_errors()}}
+                                       : nlohmann::json(nullptr);
     nlohmann::json& counters = extra["backend"] = {{"name", backend->name()}};
     for (const auto& [k, v] : backend->counter_list()) counters[k] = v;
     const std::string members = extra.dump();  // {...}: stats_json takes the members
@@ -249,7 +344,7 @@ int run_fw(int argc, char** argv) {
       code = code == kExitOk ? kExitRuntime : code;
     }
   }
-  if (!cfg.weights.save.empty()) {
+  if (!cfg.weights.save.empty() && !limp) {
     try {
       write_weights(cfg.weights.save, loop->weights(),
                     "learned by sslbpinn-fw over " + std::to_string(loop->tick_count()) + " ticks");

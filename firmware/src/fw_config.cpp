@@ -1,6 +1,7 @@
 // Parses and validates the sslbpinn-fw configuration file (see fw_config.hpp).
 #include "sslbpinn/firmware/fw_config.hpp"
 
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -8,6 +9,7 @@
 #include <toml++/toml.h>
 
 #include "sslbpinn/firmware/joint_limits.hpp"
+#include "sslbpinn/firmware/udp_endpoint.hpp"
 #include "sslbpinn/hal/bus_load.hpp"
 #include "sslbpinn/firmware/safety_supervisor.hpp"
 #include "toml_reader.hpp"
@@ -18,7 +20,7 @@ namespace {
 using detail::node_text;
 using detail::TableReader;
 
-constexpr const char* kControllerTables[] = {"gains", "projection", "options", "plant", "simulation"};
+constexpr const char* kControllerTables[] = {"gains", "projection", "options", "plant", "simulation", "trajectory"};
 constexpr const char* kFwTables[] = {"loop", "bus", "buses", "joints", "safety", "telemetry", "weights"};
 
 bool valid_interface(const std::string& s) { return !s.empty() && s.size() <= 15; }
@@ -80,6 +82,8 @@ void read_joint(const toml::table* t, std::size_t j, const std::string& source, 
 }  // namespace
 
 FwConfig::FwConfig() : joints(2) {
+  // A real arm holds where it is unless told otherwise (sslbpinn-sim's default is the paper's).
+  runtime.trajectory.source = TrajectorySource::hold;
   joints[0].name = "joint1";
   joints[0].motor_id = 1;
   joints[1].name = "joint2";
@@ -101,8 +105,8 @@ FwConfig read_fw_config(std::string_view text, const std::string& source) {
     const bool shape_ok = k.str() == "joints" ? v.is_array_of_tables() : v.is_table();
     if (!(ctl || fw) || !shape_ok)
       throw ConfigError(source, std::string(k.str()), node_text(v),
-                        "the tables [gains], [projection], [options], [plant], [simulation], [loop], [bus], "
-                        "[buses.NAME], [safety], [telemetry], [weights] and 1 to 8 [[joints]]");
+                        "the tables [gains], [projection], [options], [plant], [simulation], [trajectory], [loop], "
+                        "[bus], [buses.NAME], [safety], [telemetry], [weights] and 1 to 8 [[joints]]");
     if (ctl) controller.insert(k, v);
   }
   if (const toml::table* sim = root["simulation"].as_table()) {
@@ -193,6 +197,8 @@ FwConfig read_fw_config(std::string_view text, const std::string& source) {
     r.text("csv", t.csv);
     r.integer("decimation", t.decimation, 1, 1000000);
     r.boolean("status", t.status);
+    r.text("udp", t.udp);
+    r.integer("udp_decimation", t.udp_decimation, 1, 1000000);
     r.reject_unknown();
   }
   {
@@ -336,6 +342,18 @@ void validate(const FwConfig& c, const std::string& source) {
           s.disable_timeout, "a number in (0, 10] [s]");
   if (c.telemetry.decimation < 1) bad(source, "telemetry.decimation", c.telemetry.decimation, "an integer in [1, 1000000]");
   check_range(kWeightInitBoundRange, c.weights.init_bound, source, "weights.init_bound");
+  // The whole trajectory against the joints' limits, before anything moves.
+  if (c.runtime.trajectory.source != TrajectorySource::stream)
+    (void)make_trajectory(c.runtime.trajectory, joint_limits(c), source);
+  else
+    (void)parse_udp_endpoint(c.runtime.trajectory.udp, source, "trajectory.udp");
+  if (!c.telemetry.udp.empty()) (void)parse_udp_endpoint(c.telemetry.udp, source, "telemetry.udp");
+}
+
+std::vector<JointLimitsView> joint_limits(const FwConfig& c) {
+  std::vector<JointLimitsView> v;
+  for (const JointConfig& j : c.joints) v.push_back({j.name, j.position_min, j.position_max, j.velocity_max});
+  return v;
 }
 
 std::int64_t feedback_max_age_ns(const FwConfig& c) noexcept {

@@ -131,7 +131,10 @@ bool SafetySupervisor<N>::request_reenable(std::int64_t tick) noexcept {
 
 template <std::size_t N>
 void SafetySupervisor<N>::notice(std::int64_t tick, const char* text) noexcept {
+  // A notice changes nothing: a safe-stop keeps its reason.
+  const StopReason keep = reason_;
   go(state_, StopReason::none, -1, tick, "%s", text);
+  reason_ = keep;
 }
 
 namespace {

@@ -1,6 +1,8 @@
 // Telemetry: the drain thread (rings, transitions, status line, CSV rows) and the CSV writer thread (see telemetry_writer.hpp).
 #include "sslbpinn/firmware/telemetry_writer.hpp"
 
+#include "sslbpinn/firmware/udp_state_sender.hpp"
+
 #include <fcntl.h>
 #include <poll.h>
 #include <pthread.h>
@@ -287,6 +289,7 @@ struct TelemetryWriter::Impl {
   std::array<std::uint64_t, LatencyHistogram::kBins> bins_before{};
   std::uint64_t ticks_before = 0;
   std::chrono::steady_clock::time_point last_status = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point last_pose{};
 
   Impl(const FwConfig& c, ControlLoop& l, std::FILE* lg, const TelemetryOptions& o)
       : cfg(c), loop(&l), log(lg), opt(o), layout(csv_layout(c)) {}
@@ -301,6 +304,7 @@ struct TelemetryWriter::Impl {
   }
 
   void row(const TickRecord& r) {
+    if (opt.state_udp != nullptr) opt.state_udp->offer(r, to_string(r.state));
     if (r.stepped) {
       const double e = joint_norm(r.e, r.joints);
       e_sum_sq += e * e;
@@ -413,11 +417,37 @@ void TelemetryWriter::status_line() {
                  static_cast<unsigned long long>(m.loop->ticks().dropped()), csv);
 }
 
+void TelemetryWriter::pose_line() {
+  Impl& m = *impl_;
+  if (m.opt.pose_lines == nullptr || m.records == 0) return;
+  const auto now = std::chrono::steady_clock::now();
+  if (now - m.last_pose < m.opt.pose_period) return;
+  m.last_pose = now;
+  const TickRecord& r = m.last;
+  std::string line;
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "limp: t %7.2f s  %s", r.t, to_string(r.state).data());
+  line += buf;
+  for (int j = 0; j < r.joints; ++j) {
+    const auto u = static_cast<std::size_t>(j);
+    const JointConfig& jc = m.cfg.joints[u];
+    // joint = sign (motor - zero_offset) / gear_ratio, so the motor reads this here.
+    const double motor = jc.zero_offset + jc.sign * jc.gear_ratio * r.q[u];
+    std::snprintf(buf, sizeof buf, "  | %s q %+.4f rad qd %+.3f rad/s (motor %+.4f)%s", jc.name.c_str(), r.q[u],
+                  r.qd[u], motor, (r.stale_mask >> j) & 1u ? " stale" : "");
+    line += buf;
+  }
+  line += '\n';
+  std::fputs(line.c_str(), m.opt.pose_lines);
+  std::fflush(m.opt.pose_lines);
+}
+
 void TelemetryWriter::loop_thread() {
   block_sigpipe();
   while (!quit_.load()) {
     if (!drain()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
     status_line();
+    pose_line();
   }
 }
 

@@ -27,6 +27,7 @@ std::vector<std::string> csv_columns(const CsvLayout& l) {
   }
   c.emplace_back("Etilde");
   c.emplace_back("skew");
+  c.emplace_back("approach");
   return c;
 }
 
@@ -62,6 +63,7 @@ std::size_t format_csv_row(const TickRecord& r, const CsvLayout& l, char* buf, s
   }
   put(r.etilde);
   put(r.skew);
+  put(r.approach ? 1.0 : 0.0);
   if (!fits || n == 0) return 0;
   buf[n - 1] = '\n';
   return n;

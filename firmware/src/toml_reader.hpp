@@ -132,6 +132,9 @@ class TableReader {
     out = std::move(v);
   }
 
+  // The key's node as it is (nullptr when absent), for a shape the other readers do not cover.
+  const toml::node* node(const char* key) { return find(key); }
+
   // Whether the table has the key (without asking for it).
   [[nodiscard]] bool has(const char* key) const { return t_ != nullptr && t_->get(key) != nullptr; }
 

@@ -465,6 +465,11 @@ ActuatorStatus CanArm::disable(std::int64_t deadline_ns) noexcept {
   return first;
 }
 
+bool CanArm::set_limp(bool limp) noexcept {
+  for (const auto& g : groups_) (void)g->set_limp(limp);
+  return true;
+}
+
 std::string CanArm::flush_tx_queue() {
   if (config_.bus_count == 1) return buses_[0]->flush_tx_queue();
   std::string out;

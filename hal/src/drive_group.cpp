@@ -183,7 +183,7 @@ ActuatorStatus DriveGroup::command_torque(std::span<const double> tau) noexcept 
       }
       continue;
     }
-    const double motor = m.sign * tau[j] / m.gear_ratio;
+    const double motor = limp_ ? 0.0 : m.sign * tau[j] / m.gear_ratio;
     const double limited = std::clamp(motor, command_lo_[j], command_hi_[j]);
     if (limited != motor) ++counters_.command_clamped;
     tau_motor_[j] = limited;

@@ -73,8 +73,9 @@ void OdriveDrives::handle(const ReceivedFrame& rx) noexcept {
     axis_state_[j] = d.value.axis_state;
     feedback_[j].drive_error = d.value.axis_error;
     heartbeat_seen_ |= bit(j);
-    const bool left_closed_loop = enabled_ && d.value.axis_state != odrive::kAxisStateClosedLoop;
-    if (d.value.axis_error != 0 || left_closed_loop) {
+    // Enabled, the axis stays in the state the enable asked for (closed loop; idle when limp).
+    const bool left_state = enabled_ && d.value.axis_state != target_state_;
+    if (d.value.axis_error != 0 || left_state) {
       ++counters_.drive_faults;
       if (enabled_ && drive_fault_.ok()) {
         const std::string_view state = odrive::axis_state_name(d.value.axis_state);
@@ -101,13 +102,21 @@ void OdriveDrives::handle(const ReceivedFrame& rx) noexcept {
 
 ActuatorStatus OdriveDrives::send_enable() noexcept {
   heartbeat_seen_ = 0;
-  target_state_ = odrive::kAxisStateClosedLoop;
-  step_ = "Set_Axis_State(closed loop)";
+  want_estimate_ = true;
   const std::size_t n = config_.joint_count;
   std::array<CanFrame, kMaxJoints> frames{};
   const std::span<const CanFrame> all(frames.data(), n);
   for (std::size_t j = 0; j < n; ++j) frames[j] = odrive::encode_clear_errors(config_.joints[j].motor_id);
   if (ActuatorStatus s = send_to_all(all, false); !s.ok()) return s;
+  if (limp_) {
+    // Idle: no current in the motor, the estimates keep coming.
+    target_state_ = odrive::kAxisStateIdle;
+    step_ = "Set_Axis_State(idle) for limp";
+    for (std::size_t j = 0; j < n; ++j) frames[j] = encode_disable(config_.joints[j]);
+    return send_to_all(all, false);
+  }
+  target_state_ = odrive::kAxisStateClosedLoop;
+  step_ = "Set_Axis_State(closed loop)";
   // The mode before the state: an axis entering closed loop runs whatever mode it has saved
   // (position control by default) until Set_Controller_Mode arrives.
   for (std::size_t j = 0; j < n; ++j) {
@@ -123,6 +132,7 @@ ActuatorStatus OdriveDrives::send_enable() noexcept {
 
 ActuatorStatus OdriveDrives::send_disable() noexcept {
   heartbeat_seen_ = 0;
+  want_estimate_ = false;
   target_state_ = odrive::kAxisStateIdle;
   step_ = "Set_Axis_State(idle)";
   std::array<CanFrame, kMaxJoints> frames{};
@@ -132,10 +142,9 @@ ActuatorStatus OdriveDrives::send_disable() noexcept {
 
 bool OdriveDrives::confirmed(std::size_t j) const noexcept {
   if ((heartbeat_seen_ & bit(j)) == 0 || axis_state_[j] != target_state_) return false;
-  // Closed loop also needs no error and an estimate: the first tick after the enable must not run
-  // on a state never received.
-  return target_state_ != odrive::kAxisStateClosedLoop ||
-         (feedback_[j].drive_error == 0 && (received_now_ & bit(j)) != 0);
+  // An enable also needs no error and an estimate: the first tick after it must not run on a state
+  // never received.
+  return !want_estimate_ || (feedback_[j].drive_error == 0 && (received_now_ & bit(j)) != 0);
 }
 
 ActuatorStatus OdriveDrives::unconfirmed(std::size_t j) const noexcept {
@@ -145,12 +154,12 @@ ActuatorStatus OdriveDrives::unconfirmed(std::size_t j) const noexcept {
                                    "(heartbeats come every 100 ms by default)",
                                    label(j).c_str(), step_);
   }
-  if (target_state_ == odrive::kAxisStateClosedLoop && axis_state_[j] == odrive::kAxisStateClosedLoop &&
-      feedback_[j].drive_error == 0) {
+  if (want_estimate_ && axis_state_[j] == target_state_ && feedback_[j].drive_error == 0) {
+    const std::string_view state = odrive::axis_state_name(target_state_);
     return ActuatorStatus::failure(ActuatorError::no_reply, arm_joint(j),
-                                   "%s: in closed loop after %s, but no encoder estimate before the deadline "
+                                   "%s: in %.*s after %s, but no encoder estimate before the deadline "
                                    "(set encoder_rate_ms, e.g. 1)",
-                                   label(j).c_str(), step_);
+                                   label(j).c_str(), static_cast<int>(state.size()), state.data(), step_);
   }
   return ActuatorStatus::failure(ActuatorError::drive_fault, arm_joint(j),
                                  "%s: after %s the axis reports state %u (want %" PRIu32 ") and axis_error 0x%08" PRIX32,

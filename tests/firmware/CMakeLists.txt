@@ -9,6 +9,7 @@ sslbpinn_add_test(sim_cli_test SOURCES sim_cli_test.cpp LIBS sslbpinn_simapp LAB
 target_compile_definitions(sim_cli_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 target_compile_definitions(controller_toml_test PRIVATE
   SSLBPINN_PAPER_TOML="${PROJECT_SOURCE_DIR}/firmware/config/paper.toml")
+sslbpinn_add_test(trajectory_test SOURCES trajectory_test.cpp LIBS sslbpinn_trajectory)
 sslbpinn_add_test(fw_config_test SOURCES fw_config_test.cpp LIBS sslbpinn_fw)
 target_compile_definitions(fw_config_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 # The programs' command lines, run as processes.
@@ -24,6 +25,10 @@ endif()
 sslbpinn_add_test(safety_supervisor_test SOURCES safety_supervisor_test.cpp LIBS sslbpinn_fw)
 sslbpinn_add_test(telemetry_ring_test SOURCES telemetry_ring_test.cpp LIBS sslbpinn_fw Threads::Threads
   LABELS unit threads)
+# The live link: set-points in (receiver thread on loopback, the stream trajectory), state out.
+sslbpinn_add_test(setpoint_stream_test SOURCES setpoint_stream_test.cpp LIBS sslbpinn_trajectory LABELS unit threads)
+sslbpinn_add_test(udp_state_sender_test SOURCES udp_state_sender_test.cpp LIBS sslbpinn_fw nlohmann_json::nlohmann_json
+  LABELS unit threads)
 sslbpinn_add_test(loop_stats_test SOURCES loop_stats_test.cpp LIBS sslbpinn_fw nlohmann_json::nlohmann_json)
 sslbpinn_add_test(control_loop_test SOURCES control_loop_test.cpp LIBS sslbpinn_fw nlohmann_json::nlohmann_json
   LABELS unit threads)
@@ -31,6 +36,8 @@ target_compile_definitions(control_loop_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${P
 sslbpinn_add_test(can_arm_loop_test SOURCES can_arm_loop_test.cpp LIBS sslbpinn_fw sslbpinn_can_plant
   LABELS unit threads)
 target_compile_definitions(can_arm_loop_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
+sslbpinn_add_test(control_loop_trajectory_test SOURCES control_loop_trajectory_test.cpp LIBS sslbpinn_fw)
+target_compile_definitions(control_loop_trajectory_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 sslbpinn_add_test(control_loop_hold_test SOURCES control_loop_hold_test.cpp LIBS sslbpinn_fw)
 target_compile_definitions(control_loop_hold_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 sslbpinn_add_test(telemetry_writer_test SOURCES telemetry_writer_test.cpp LIBS sslbpinn_fw)

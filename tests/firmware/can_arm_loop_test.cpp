@@ -497,7 +497,12 @@ TEST(CanArmLoopLockstep, ReenableAfterABusOffThatRecoveredRunsOnOnlyOnceTheBusIs
     seen.push_back(std::to_string(t.tick) + " " + std::string(fw::to_string(t.from)) + "->" +
                    std::string(fw::to_string(t.to)) + " " + std::string(fw::to_string(t.reason)) + ": " +
                    std::string(t.text()));
-  ASSERT_EQ(rig.transitions.size(), 9U) << ::testing::PrintToString(seen);
+  ASSERT_EQ(rig.transitions.size(), 11U) << ::testing::PrintToString(seen);
+  // The motion starts with an approach from the measured pose, and again after the re-enable.
+  EXPECT_EQ(seen[2].rfind("0 running->running none: approach: 1.", 0), 0U) << seen[2];
+  EXPECT_EQ(seen[9].rfind("451 running->running none: approach: 1.", 0), 0U) << seen[9];
+  seen.erase(seen.begin() + 9);
+  seen.erase(seen.begin() + 2);
   // A transition after a tick carries the next tick's number. The stale stop at 203 latched the
   // bus-off of its zero-torque write; the drives could not confirm the disable.
   EXPECT_EQ(seen[2], "203 running->safe-stop stale feedback: shoulder: no fresh feedback for 4 ticks (limit 3)");

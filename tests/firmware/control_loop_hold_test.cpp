@@ -151,6 +151,41 @@ TEST(ControlLoopHold, StaleStopHoldsWithoutTorqueUntilTheReenableThenRunsToTheEn
   EXPECT_EQ(loop.stats().stale_ticks.load(), 4U);
 }
 
+// Every enable starts the motion again: after the re-enable the set-point starts at the pose the
+// arm is at (not where the trajectory was when it stopped) and approaches the trajectory's start.
+TEST(ControlLoopHold, AReenableStartsWithAnApproachFromTheMeasuredPose) {
+  const fw::FwConfig cfg = hold_config();
+  ASSERT_EQ(cfg.runtime.trajectory.source, fw::TrajectorySource::paper);
+  fw::LoopRequests rq;
+  VirtualClock clock;
+  ScriptedBackend b(cfg, clock, 300, 340, 500, rq);
+  struct Sink final : fw::TickSink {
+    void record(const fw::TickRecord& r) noexcept override {
+      if (n < all.size()) all[n++] = r;
+    }
+    std::vector<fw::TickRecord> all = std::vector<fw::TickRecord>(1000);
+    std::size_t n = 0;
+  } sink;
+  const std::unique_ptr<fw::ControlLoop> loop = fw::make_control_loop(cfg, b, clock, fw::LoopOptions{.sink = &sink});
+  loop->set_weights(small_weights(loop->weight_counts()));
+  ASSERT_TRUE(loop->enable());
+  loop->run(rq);
+  ASSERT_EQ(sink.n, 1000u);
+  const auto& v = sink.all;
+  // The first approach (from q0 = (0.4, -0.3)) is still under way when the drives go silent.
+  EXPECT_TRUE(v[0].approach);
+  EXPECT_TRUE(v[299].approach);
+  EXPECT_EQ(v[0].q_d[0], v[0].q[0]);
+  // Re-enabled after tick 500: tick 501 starts a new approach at the measured pose, at rest.
+  EXPECT_TRUE(v[501].approach);
+  EXPECT_EQ(v[501].q_d[0], v[501].q[0]);
+  EXPECT_EQ(v[501].q_d[1], v[501].q[1]);
+  EXPECT_EQ(v[501].qd_d[0], 0.0);
+  EXPECT_NE(v[501].q_d[0], v[299].q_d[0]);
+  EXPECT_TRUE(v[999].approach);  // 0.5 s later it is still approaching (about 1.5 s for 0.4 rad)
+  EXPECT_TRUE(v[999].stepped);
+}
+
 TEST(ControlLoopHold, AHoldWithoutReenableEndsWithTheDuration) {
   const fw::FwConfig cfg = hold_config();
   fw::LoopRequests rq;

@@ -33,6 +33,9 @@ fw::FwConfig planar_config(int n, double duration) {
     c.runtime.plant.links.push_back({6.0 * f, 0.6 * f, 0.3 * f, 0.25 * f * f, 5.0 * f, 1.0 * f});
   }
   c.runtime.simulation.q0.assign(static_cast<std::size_t>(n), 0.3);
+  // The paper's trajectory from 0.3 rad away, with no approach: the first error is 0.3 per joint.
+  c.runtime.trajectory.source = fw::TrajectorySource::paper;
+  c.runtime.trajectory.approach = false;
   c.runtime.simulation.noise = false;
   c.joints.assign(static_cast<std::size_t>(n), fw::JointConfig{});
   for (int i = 0; i < n; ++i) {

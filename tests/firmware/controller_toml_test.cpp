@@ -86,7 +86,7 @@ TEST(ControllerToml, PaperFileEqualsTheBuiltInDefaults) {
   EXPECT_EQ(c.simulation.plant_substeps, d.simulation.plant_substeps);
   EXPECT_EQ(firmware::initial_q<2>(c.simulation), firmware::initial_q<2>(d.simulation));
   EXPECT_EQ(firmware::initial_qd<2>(c.simulation), firmware::initial_qd<2>(d.simulation));
-  EXPECT_EQ(c.simulation.literal_typo, d.simulation.literal_typo);
+  EXPECT_EQ(c.trajectory.literal_typo, d.trajectory.literal_typo);
   EXPECT_EQ(c.simulation.qdd_average_window, d.simulation.qdd_average_window);
   EXPECT_EQ(c.simulation.weight_init_bound, d.simulation.weight_init_bound);
 }

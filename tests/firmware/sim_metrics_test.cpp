@@ -139,12 +139,12 @@ TEST(Report, CsvColumnsNameTheJointsAndUseTheSummaryNames) {
       "t",       "q_joint1", "q_joint2",   "qd_joint1",  "qd_joint2", "q_d_joint1", "q_d_joint2", "e_joint1",
       "e_joint2", "r_joint1", "r_joint2",  "tau_joint1", "tau_joint2", "theta_M",   "theta_C",    "theta_F",
       "e",        "tau",      "e_true",    "ftilde",     "ftilde_avg", "ftilde_des", "M",          "C",
-      "F",        "Etilde",   "skew"};
+      "F",        "Etilde",   "skew",       "approach"};
   EXPECT_EQ(c, want);
   firmware::CsvLayout with_g{{"a", "b", "c"}, true, false};
   const std::vector<std::string> g = firmware::csv_columns(with_g);
   EXPECT_EQ(g[22], "theta_G");  // after t, 6 x 3 joint columns, theta_M, theta_C, theta_F
-  EXPECT_EQ(g.size(), 1u + 18u + 4u + 2u + 2u);  // no truth columns without the simulated arm
+  EXPECT_EQ(g.size(), 1u + 18u + 4u + 2u + 2u + 1u);  // no truth columns without the simulated arm
 }
 
 }  // namespace

@@ -45,6 +45,9 @@ class VirtualClock final : public hal::Clock {
 
 fw::FwConfig rig_config(const std::string& csv) {
   fw::FwConfig c = fw::load_fw_config(std::string(SSLBPINN_FW_CONFIG_DIR) + "/fw-sim.toml");
+  // The paper's trajectory from the start, no approach: rows of a steady length, as the buffer
+  // tests below count on.
+  c.runtime.trajectory.approach = false;
   c.loop.rate = 1000.0;
   c.loop.duration = 0.0;  // until the test stops it
   c.telemetry.csv = csv;
@@ -178,7 +181,7 @@ TEST(TelemetryWriter, StalledCsvReaderHoldsUpNeitherTheRingNorTransitionsNorStat
   const Csv c = parse(text);
   EXPECT_EQ(c.header,
             "t,q_shoulder,q_elbow,qd_shoulder,qd_elbow,q_d_shoulder,q_d_elbow,e_shoulder,e_elbow,r_shoulder,r_elbow,"
-            "tau_shoulder,tau_elbow,theta_M,theta_C,theta_F,e,tau,e_true,ftilde,ftilde_avg,ftilde_des,M,C,F,Etilde,skew");
+            "tau_shoulder,tau_elbow,theta_M,theta_C,theta_F,e,tau,e_true,ftilde,ftilde_avg,ftilde_des,M,C,F,Etilde,skew,approach");
   ASSERT_EQ(c.rows.size(), 3001u);
   for (std::size_t k = 0; k < c.rows.size(); k += 500) EXPECT_NEAR(c.rows[k][0], static_cast<double>(k) * 1e-3, 1e-9);
   ASSERT_EQ(c.comments.size(), 1u);

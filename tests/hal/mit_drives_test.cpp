@@ -404,6 +404,37 @@ TEST_F(MitDriverTest, WhileDisabledWriteSendsZeroTorque) {
   EXPECT_TRUE(driver_->feedback(0).fresh);  // feedback flows while disabled
 }
 
+// Limp: motor mode as usual, then every command kp = kd = t = 0 whatever torque is asked for, and
+// the replies keep coming.
+TEST_F(MitDriverTest, LimpCommandsZeroGainsAndTorque) {
+  ASSERT_TRUE(driver_->set_limp(true));
+  plant_.start();
+  const ActuatorStatus s = driver_->enable(monotonic_now_ns() + 200 * kMs);
+  plant_.stop();
+  ASSERT_TRUE(s.ok()) << s.what();
+  EXPECT_TRUE(plant_.mit(0).motor_mode());
+  plant_.clear_log();
+  const double tau[2] = {5.0, -3.0};
+  ASSERT_TRUE(driver_->command_torque(tau).ok());
+  ASSERT_TRUE(tick().ok());
+  const std::vector<CanFrame> log = plant_.log();
+  ASSERT_EQ(log.size(), 2U);
+  for (std::size_t j = 0; j < 2; ++j) {
+    const Decoded<MitCommand> c = mit::decode_command(log[j], static_cast<std::uint32_t>(j + 1), L);
+    ASSERT_TRUE(c.ok());
+    EXPECT_NEAR(c.value.t, 0.0, qt);
+    EXPECT_EQ(c.value.kp, 0.0);
+    EXPECT_EQ(c.value.kd, 0.0);
+    EXPECT_TRUE(driver_->feedback(j).fresh);
+  }
+  ASSERT_TRUE(driver_->set_limp(false));
+  ASSERT_TRUE(driver_->command_torque(tau).ok());
+  ASSERT_TRUE(tick().ok());
+  const Decoded<MitCommand> c = mit::decode_command(plant_.log().at(2), 1, L);
+  ASSERT_TRUE(c.ok());
+  EXPECT_NEAR(c.value.t, 5.0, qt);  // and torque again once limp is off
+}
+
 TEST_F(MitDriverTest, FullTxQueueIsCountedAndReportedStuckAfterThreeWritesInARow) {
   enable();
   link_.host().fail_next_sends(6, SendStatus::queue_full);

@@ -103,6 +103,44 @@ TEST_F(OdriveDriverTest, EnableSendsClearErrorsThenTorqueModeThenClosedLoop) {
   EXPECT_EQ(log[5].raw.can_id, 0x0A7U);  // 5 << 5 | 0x07
 }
 
+// Limp (calibration by hand): Clear_Errors and idle, never closed loop; the enable is confirmed by
+// idle heartbeats and an estimate of each axis, the estimates keep coming, and whatever torque is
+// asked for, zero goes out. An axis that enters closed loop while limp is a fault.
+TEST_F(OdriveDriverTest, LimpEnablesIdleWithEstimatesAndSendsZeroTorque) {
+  ASSERT_TRUE(driver_->set_limp(true));
+  plant_.start();
+  const ActuatorStatus s = driver_->enable(monotonic_now_ns() + 500 * kMs);
+  plant_.stop();
+  ASSERT_TRUE(s.ok()) << s.what();
+  EXPECT_TRUE(driver_->enabled());
+  const std::vector<CanFrame> log = plant_.log();
+  ASSERT_EQ(log.size(), 4U);
+  EXPECT_EQ(log[0], odrive::encode_clear_errors(0));
+  EXPECT_EQ(log[1], odrive::encode_clear_errors(5));
+  EXPECT_EQ(log[2], odrive::encode_set_axis_state(0, 1));
+  EXPECT_EQ(log[3], odrive::encode_set_axis_state(5, 1));
+  for (std::size_t i = 0; i < 2; ++i) EXPECT_EQ(plant_.odrive(i).axis_state(), 1);
+  plant_.clear_log();
+  sim_time_ = monotonic_now_ns();
+
+  plant_.state(1) = {1.1, 0.3, 0.0};
+  const double tau[2] = {1.5, 6.0};
+  ASSERT_TRUE(driver_->command_torque(tau).ok());
+  const ActuatorStatus t = tick();
+  ASSERT_TRUE(t.ok()) << t.what();
+  EXPECT_EQ(plant_.odrive(0).input_torque(), 0.0F);
+  EXPECT_EQ(plant_.odrive(1).input_torque(), 0.0F);
+  EXPECT_DOUBLE_EQ(plant_.odrive(1).torque(), 0.0);  // idle: no torque whatever the input
+  EXPECT_TRUE(driver_->feedback(1).fresh);
+  EXPECT_NEAR(driver_->feedback(1).position, -(1.1 - 0.2) / 3.0, 1e-6);  // sign, gear and offset applied
+
+  // Closed loop is not what a limp enable asked for (someone else sent Set_Axis_State).
+  ASSERT_EQ(link_.device().send(odrive::encode_heartbeat(0, OdriveHeartbeat{0, 8, 0, 0})), SendStatus::ok);
+  const ActuatorStatus f = tick();
+  EXPECT_EQ(f.error, ActuatorError::drive_fault);
+  EXPECT_EQ(f.what(), "hip (joint 0, node 0): axis_error 0x00000000, axis state 8 (closed loop) while running");
+}
+
 TEST_F(OdriveDriverTest, EnableReportsAnAxisWithoutHeartbeat) {
   plant_.mute(1, true);
   plant_.start();

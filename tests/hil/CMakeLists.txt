@@ -170,7 +170,7 @@ endif()
 if(TARGET hil_portable AND TARGET sslbpinn_fw)
   # Baseline-ISA copies of the configuration and runtime libraries for a static sslbpinn-fw.
   # toml++ is used header-only: the build machine has no static libtomlplusplus.
-  sslbpinn_hil_sources(_hil_fw_src sslbpinn_config sslbpinn_fw)
+  sslbpinn_hil_sources(_hil_fw_src sslbpinn_config sslbpinn_trajectory sslbpinn_fw)
   get_target_property(_toml_inc tomlplusplus::tomlplusplus INTERFACE_INCLUDE_DIRECTORIES)
   add_library(hil_portable_fw STATIC ${_hil_fw_src})
   target_include_directories(hil_portable_fw PUBLIC
@@ -252,6 +252,16 @@ if(TARGET hil_portable AND TARGET sslbpinn_fw)
       ICOUNT_SHIFT ${_shift}
       CHECK hil_fw_tracking_check --seconds 5)
   endforeach()
+
+  # A trajectory from a file, from a start pose away from it: the approach is on the bus, every
+  # torque within torque_max from the first command.
+  sslbpinn_add_hil_test(tracking_csv_from_away
+    GUEST_SCRIPT hil_fw_tracking.sh
+    BINS hil_sslbpinn_plant hil_sslbpinn_fw
+    DATA ${_hil_cfg}/fw-hil-csv.toml ${_hil_cfg}/hil-trajectory.csv
+    ARGS fw-hil-csv.toml 1 5 --protocol mit --q0 0.7,-0.5
+    ICOUNT_SHIFT 1
+    CHECK hil_fw_tracking_check --seconds 5)
 
   add_executable(hil_fw_check hil_fw_check.cpp)
   target_include_directories(hil_fw_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -18,6 +18,10 @@ fi
 # The configuration names vcan0 and vcan1: this run's interfaces.
 sed -e 's/"vcan0"/"@bus0@"/g' -e 's/vcan1/@bus1@/g' -e "s/@bus0@/$HIL_IFACE/g" -e "s/@bus1@/${HIL_IFACE2:-vcan1}/g" \
   "$config" >"$HIL_OUT/fw.toml"
+# A trajectory file the configuration names sits beside it.
+for f in "$HIL_DATA"/*.csv; do
+  [ -e "$f" ] && cp "$f" "$HIL_OUT/"
+done
 
 ifaces=$HIL_IFACE
 [ "$buses" = 2 ] && ifaces="$HIL_IFACE $HIL_IFACE2"

@@ -11,7 +11,11 @@
 //   * the torques on the wire are fw.csv's tau_<joint>, to the protocol's resolution;
 //   * the run ended by its duration, no stale tick, no missing, duplicate or foreign reply;
 //   * the tracking error is within 10 % of the same configuration's loop over the in-process arm
-//     (no noise, the same weights): the CAN path changes nothing the controller sees.
+//     (no noise, the same weights): the CAN path changes nothing the controller sees;
+//   * every torque the loop sent (fw.csv's tau_<joint>, which the wire carries) is within the
+//     joint's torque_max from the first command: nothing was clamped;
+//   * with the approach on: fw.csv's first rows are the approach, starting at the measured pose at
+//     rest, and tracking follows.
 //
 // usage: hil_fw_tracking_check --seconds S   (run in the result directory)
 #include <algorithm>
@@ -274,6 +278,29 @@ int run(int argc, char** argv) {
         check(std::abs(r - rate) <= 0.02 * rate, who + ": " + std::to_string(r) + " commands/s");
       }
     }
+  }
+
+  // No torque clamped: the loop's own torques within the limits from the first tick.
+  for (const fw::JointConfig& jc : cfg.joints) {
+    const std::size_t col = csv.column("tau_" + jc.name);
+    double peak = 0.0;
+    for (const std::vector<double>& row : csv.rows) peak = std::max(peak, std::abs(row[col]));
+    check(peak < jc.torque_max, jc.name + ": peak |tau| " + std::to_string(peak) + " N m within torque_max " +
+                                    std::to_string(jc.torque_max) + " N m");
+  }
+  if (cfg.runtime.trajectory.approach.value_or(true) && cfg.runtime.trajectory.source != fw::TrajectorySource::hold) {
+    const std::size_t a = csv.column("approach");
+    std::size_t n = 0;
+    while (n < ticks && csv.rows[n][a] == 1.0) ++n;
+    std::size_t later = 0;
+    for (std::size_t k = n; k < ticks; ++k) later += csv.rows[k][a] != 0.0 ? 1U : 0U;
+    check(n > 0 && n < ticks && later == 0, "the approach is fw.csv's first " + std::to_string(n) + " rows, then " +
+                                                std::to_string(ticks - n) + " rows of tracking (" +
+                                                std::to_string(later) + " approach rows after them)");
+    bool at_pose = true;
+    for (const fw::JointConfig& jc : cfg.joints)
+      at_pose = at_pose && std::abs(csv.rows[0][csv.column("q_d_" + jc.name)] - csv.rows[0][csv.column("q_" + jc.name)]) < 1e-6;
+    check(at_pose, "the approach starts at the measured pose");
   }
 
   const double rms = stats["rms_e"].get<double>();

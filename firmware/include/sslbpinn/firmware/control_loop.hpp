@@ -22,14 +22,13 @@
 #include "sslbpinn/firmware/loop_stats.hpp"
 #include "sslbpinn/firmware/run_metrics.hpp"
 #include "sslbpinn/firmware/safety_supervisor.hpp"
+#include "sslbpinn/firmware/setpoint.hpp"
 #include "sslbpinn/firmware/telemetry_ring.hpp"
 #include "sslbpinn/firmware/weights_file.hpp"
 #include "sslbpinn/hal/clock.hpp"
 #include "sslbpinn/hal/joint_actuators.hpp"
 
 namespace sslbpinn::firmware {
-
-using JointValues = std::array<double, hal::kMaxJoints>;
 
 // One tick, as the telemetry, the CSV and the run metrics see it. Per-joint values fill the first
 // `joints` entries.
@@ -48,6 +47,7 @@ struct TickRecord {
   SupervisorState state = SupervisorState::init;
   std::uint32_t stale_mask = 0;  // joints without fresh feedback
   bool stepped = false;          // the controller ran on this tick
+  bool approach = false;         // the set-point is in an approach (the loop's, or the stream's own)
 };
 
 // |v| over the first `joints` entries (the norms of the CSV, the status line and rms_e).
@@ -133,9 +133,19 @@ class ControlLoop {
   std::string stop_log_;
 };
 
+class Trajectory;
+
 struct LoopOptions {
   // Where the records go; nullptr: the loop's ticks() ring (the firmware's telemetry).
   TickSink* sink = nullptr;
+  // What the loop tracks (must outlive it); nullptr: make_trajectory of the configuration's
+  // [trajectory] (a stream is built by the program that runs its receiver).
+  Trajectory* trajectory = nullptr;
+  // Calibration by hand (sslbpinn-fw --limp): the actuators must have been set limp
+  // (JointActuators::set_limp); the controller never runs, every torque is zero, and the
+  // supervisor keeps its feedback, bus and timing checks but not the position, velocity and
+  // tracking limits (uncalibrated readings may lie outside them).
+  bool limp = false;
 };
 
 // The loop for config.joints.size() joints. `actuators` and `clock` must outlive it. On the

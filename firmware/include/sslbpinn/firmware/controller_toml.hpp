@@ -11,11 +11,14 @@
 //   [plant]      model = "two-link" (default): p1 p2 p3 fd1 fd2 fs1 fs2 g1 g2
 //                model = "planar": links, and per link (lists of `links` numbers) mass length com
 //                inertia, optional viscous coulomb
-//   [simulation] duration rate noise snr_db plant_substeps q0 qd0 (one per joint) literal_typo
-//                qdd_average_window
+//   [simulation] duration rate noise snr_db plant_substeps q0 qd0 (one per joint) qdd_average_window
+//   [trajectory] source literal_typo approach approach_velocity approach_acceleration file after_end
+//                centre amplitudes frequencies phases udp stream_timeout stream_delay, and
+//                [[trajectory.waypoints]] t q qd (trajectory_config.hpp, docs/trajectories.md)
 //   [weights]    init_bound (sslbpinn-fw's key; sslbpinn-fw reads the rest of its [weights] itself)
 // Deprecated names still read: options.sign (= sign_function), simulation.weight_init_bound
-// (= weights.init_bound); giving both names of one key is an error.
+// (= weights.init_bound), simulation.literal_typo (= trajectory.literal_typo); giving both names of
+// one key is an error.
 // Unknown tables and keys, wrong types and out-of-range values throw ConfigError. The number of
 // joints N is the plant's (sslbpinn-sim) or that of the [[joints]] (sslbpinn-fw); every per-joint
 // list must have N entries.
@@ -30,6 +33,7 @@
 #include "sslbpinn/core/controller_config.hpp"
 #include "sslbpinn/firmware/config_error.hpp"
 #include "sslbpinn/firmware/joint_count.hpp"
+#include "sslbpinn/firmware/trajectory_config.hpp"
 #include "sslbpinn/firmware/value_range.hpp"
 #include "sslbpinn/sim_hal/arm_model.hpp"
 
@@ -54,7 +58,6 @@ struct SimulationOptions {
   int plant_substeps = 1;   // RK4 steps of the plant per controller tick
   std::vector<double> q0;   // [rad] one per joint; empty: [0.4, -0.3] for two joints, else zeros
   std::vector<double> qd0;  // [rad/s] one per joint; empty: zeros
-  bool literal_typo = false;            // trajectory envelope 1 - exp(-0.1) as printed
   double qdd_average_window = 0.01;     // [s] trailing window of the averaged-qdd f~ metric
   double weight_init_bound = 1.0;       // initial weights U(-b, b)
 };
@@ -69,6 +72,7 @@ struct RuntimeConfig {
   ControllerSettings controller{};
   sim::ArmModelConfig plant{};
   SimulationOptions simulation{};
+  TrajectoryConfig trajectory{};  // sslbpinn-sim's default source is "paper", sslbpinn-fw's "hold"
 };
 
 // A per-joint list as a fixed-size vector; `fallback` where the list is empty.
@@ -140,5 +144,7 @@ inline constexpr std::size_t kMaxConfigFileBytes = std::size_t{4} << 20;
 [[nodiscard]] std::string_view to_string(core::ScalarTerms v) noexcept;
 [[nodiscard]] std::string_view to_string(core::SignFunction v) noexcept;
 [[nodiscard]] std::string_view to_string(core::RegressorNorm v) noexcept;
+[[nodiscard]] std::string_view to_string(TrajectorySource v) noexcept;
+[[nodiscard]] std::string_view to_string(AfterEnd v) noexcept;
 
 }  // namespace sslbpinn::firmware

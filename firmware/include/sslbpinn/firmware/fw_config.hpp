@@ -1,7 +1,8 @@
 // The sslbpinn-fw configuration file: controller tables of sslbpinn-sim plus loop, bus, joints, safety, telemetry, weights.
 //
 // Tables (every key optional unless noted; firmware/config/fw-*.toml list them all):
-//   [gains] [projection] [options] [plant]   as in controller_toml.hpp (same keys, same checks)
+//   [gains] [projection] [options] [plant] [trajectory]   as in controller_toml.hpp (same keys,
+//                 same checks; the default trajectory source here is "hold")
 //   [simulation]  q0 qd0 noise snr_db plant_substeps qdd_average_window literal_typo (the sim
 //                 backend's plant; rate and duration are [loop] rate and --duration here)
 //   [loop]        rate priority cpu read_timeout duration lock_memory dma_latency
@@ -14,7 +15,7 @@
 //   [safety]      stale_ticks feedback_max_age overrun_budget overrun_window stall_periods
 //                 max_dt_periods frozen_ticks frozen_torque jump_margin on_safe_stop
 //                 enable_timeout disable_timeout
-//   [telemetry]   csv decimation status
+//   [telemetry]   csv decimation status udp udp_decimation
 //   [weights]     initial save init_bound seed
 // Any unknown key, wrong type or out-of-range value throws ConfigError (file, key, value, allowed).
 // On a CAN bus the limits of MIT joints must also lie inside what their drives measure and take
@@ -32,6 +33,7 @@
 
 #include "sslbpinn/firmware/config_error.hpp"
 #include "sslbpinn/firmware/controller_toml.hpp"
+#include "sslbpinn/firmware/trajectory.hpp"
 #include "sslbpinn/firmware/value_range.hpp"
 #include "sslbpinn/hal/mit_codec.hpp"
 #include "sslbpinn/hal/can_arm.hpp"
@@ -111,6 +113,9 @@ struct TelemetryConfig {
   std::string csv;     // per-tick CSV (sslbpinn-sim's --csv columns); empty = none
   int decimation = 1;  // one CSV row every N ticks
   bool status = true;  // a status line once a second
+  // The tick records as JSON datagrams to this IPv4 address:port (docs/live-link.md); empty: none.
+  std::string udp;
+  int udp_decimation = 10;  // one datagram every N ticks
 };
 
 struct WeightsConfig {
@@ -157,6 +162,9 @@ struct FwConfig {
 
 // Re-checks a configuration after command-line overrides (e.g. --bus, --duration, --rate).
 void validate(const FwConfig& c, const std::string& source);
+
+// Each joint's name and the limits its trajectory must keep (make_trajectory).
+[[nodiscard]] std::vector<JointLimitsView> joint_limits(const FwConfig& c);
 
 // safety.feedback_max_age in nanoseconds, its default resolved (one period plus the read timeout).
 [[nodiscard]] std::int64_t feedback_max_age_ns(const FwConfig& c) noexcept;

@@ -56,6 +56,7 @@ struct Metrics {
   int joints = 2;
   RmsValues rms{};               // RMS of the norm over the run
   long ticks = 0;
+  long approach_ticks = 0;       // ticks of the approach to the trajectory's start, left out of rms
   long projection_hits = 0;      // ticks x networks on which the projection operator was active
   long projection_clips = 0;     // ticks x networks on which the Euler step was pulled back to theta_bar
   long loop_not_contracting = 0; // ticks on which the algebraic-loop iteration may diverge

@@ -23,6 +23,8 @@
 
 namespace sslbpinn::firmware {
 
+class UdpStateSender;
+
 // The CSV's columns for the configuration (tick_csv.hpp): the metrics at the true state only
 // with the in-process simulated arm.
 [[nodiscard]] CsvLayout csv_layout(const FwConfig& config);
@@ -34,6 +36,12 @@ struct TelemetryOptions {
   // How long stop() waits for the CSV writer to finish (a slow or stalled reader) before it gives
   // up on the rows not yet written.
   std::chrono::milliseconds close_timeout{2000};
+  // Where to print each joint's measured position and velocity every pose_period (--limp), with
+  // the motor-side position the reading corresponds to (for setting zero_offset); nullptr: nowhere.
+  std::FILE* pose_lines = nullptr;
+  std::chrono::milliseconds pose_period{200};
+  // Where every record also goes (it sends one in telemetry.udp_decimation); nullptr: nowhere.
+  UdpStateSender* state_udp = nullptr;
 };
 
 class TelemetryWriter {
@@ -63,6 +71,7 @@ class TelemetryWriter {
   void loop_thread();
   bool drain();
   void status_line();
+  void pose_line();
 
   struct Impl;
   struct Csv;

@@ -3,7 +3,8 @@
 //
 // Columns: t; per joint (named after the joint) q_, qd_, q_d_, e_, r_, tau_; theta_M theta_C
 // theta_F (theta_G with gravity_net); the norms e and tau; with the simulated arm the metrics at
-// its true state e_true ftilde ftilde_avg ftilde_des M C F (run_metrics.hpp); Etilde skew.
+// its true state e_true ftilde ftilde_avg ftilde_des M C F (run_metrics.hpp); Etilde skew; approach
+// (1 while the set-point is in an approach to the trajectory's start, else 0).
 #pragma once
 
 #include <cstddef>

@@ -55,12 +55,14 @@ struct JointLimitsView {
 // joint; their count is N) over the whole trajectory: every row of a file and the spline between
 // rows, every waypoint and segment, every point of a periodic trajectory. Throws ConfigError naming
 // `source` (the configuration file), the key, the row or waypoint, the joint and the value.
-// source = "stream" is built by make_stream_trajectory (setpoint_stream.hpp), not here.
+// source = "stream" is built by make_stream_trajectory (setpoint_stream.hpp), not here: it throws
+// std::invalid_argument (a caller's mistake, not the file's), as for a joint count outside 1..8.
 [[nodiscard]] std::unique_ptr<Trajectory> make_trajectory(const TrajectoryConfig& config,
                                                           std::span<const JointLimitsView> limits,
                                                           const std::string& source);
 
-// What --check-config prints of a trajectory, sampled over [0, min(duration, horizon)].
+// What --check-config prints of a trajectory, sampled over [0, min(duration, horizon)] every
+// `step` and at the end; std::invalid_argument unless that end is finite and step > 0.
 struct TrajectorySummary {
   std::string kind;
   double duration = kNever;

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "sslbpinn/firmware/setpoint.hpp"
+
 namespace sslbpinn::firmware {
 
 enum class TrajectorySource : std::uint8_t {
@@ -59,6 +61,20 @@ struct TrajectoryConfig {
   // stream: where set-points arrive, and how long without one before the arm slows to a hold.
   std::string udp = "127.0.0.1:9871";
   double stream_timeout = 0.1;  // [s]
+  // The least lag [s] of the playback behind the sender (an approach to the stream lasts at least
+  // this): set-points delayed less than it by the network are still in time.
+  double stream_delay = 0.02;
 };
+
+// The approach limits of the first `joints` joints: one value for all, one per joint, or the defaults.
+inline void approach_limits(const TrajectoryConfig& c, int joints, JointValues& velocity, JointValues& acceleration) {
+  const auto pick = [](const std::vector<double>& v, std::size_t j, double fallback) {
+    return v.empty() ? fallback : v[v.size() == 1 ? 0 : j];
+  };
+  for (std::size_t j = 0; j < static_cast<std::size_t>(joints); ++j) {
+    velocity[j] = pick(c.approach_velocity, j, kDefaultApproachVelocity);
+    acceleration[j] = pick(c.approach_acceleration, j, kDefaultApproachAcceleration);
+  }
+}
 
 }  // namespace sslbpinn::firmware

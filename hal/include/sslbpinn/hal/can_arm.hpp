@@ -95,6 +95,7 @@ class CanArm final : public JointActuators {
   [[nodiscard]] BusState bus_state() const noexcept override;
   // Every bus's flush; with several buses "<name>: <what was done>" joined by "; ".
   [[nodiscard]] std::string flush_tx_queue() override;
+  bool set_limp(bool limp) noexcept override;
   // The summed driver counters, then each bus's (bus_error_frames ... unexpected_frames), named
   // "<bus name>.<counter>" when there are several buses.
   [[nodiscard]] CounterList counter_list() const override;

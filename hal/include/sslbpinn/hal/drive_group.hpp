@@ -103,6 +103,11 @@ class DriveGroup : public JointActuators {
   [[nodiscard]] const ActuatorCounters& counters() const noexcept override { return counters_; }
   [[nodiscard]] BusState bus_state() const noexcept override { return bus_->state(); }
   [[nodiscard]] std::string flush_tx_queue() override { return bus_->flush_tx_queue(); }
+  bool set_limp(bool limp) noexcept override {
+    limp_ = limp;
+    return true;
+  }
+  [[nodiscard]] bool limp() const noexcept { return limp_; }
 
   // Joints that did not answer in the last read (bit j = joint j of this group).
   [[nodiscard]] std::uint32_t stale_mask() const noexcept { return stale_mask_; }
@@ -183,6 +188,7 @@ class DriveGroup : public JointActuators {
 
   DriveGroupConfig config_;
   bool enabled_{false};
+  bool limp_{false};  // set_limp: enable without torque, commands zero
   std::array<double, kMaxJoints> tau_motor_{};  // next command, motor side, already limited
   std::array<JointFeedback, kMaxJoints> feedback_{};
   std::uint32_t awaiting_{0};      // joints whose reply the current step still expects

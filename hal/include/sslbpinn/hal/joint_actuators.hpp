@@ -119,6 +119,14 @@ class JointActuators {
   // The worst state of the buses the joints are on (error_active for a simulated arm).
   [[nodiscard]] virtual BusState bus_state() const noexcept { return BusState::error_active; }
 
+  // Limp (calibration by hand): from the next enable() on, the drives apply no torque and keep
+  // reporting (MIT: motor mode, commands kp = kd = t = 0; ODrive: idle, estimates streaming), and
+  // command_torque stores zero whatever it is given. False when these actuators cannot go limp.
+  virtual bool set_limp(bool limp) noexcept {
+    (void)limp;
+    return false;
+  }
+
   // Not for the tick: after a stop for a bus reason, drops what still waits in the interfaces' TX
   // queues, so no stale command reaches the motors when a bus returns. Returns what was done.
   [[nodiscard]] virtual std::string flush_tx_queue() { return "nothing queued"; }

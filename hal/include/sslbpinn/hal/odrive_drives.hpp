@@ -47,7 +47,8 @@ class OdriveDrives final : public DriveGroup {
 
   std::array<std::uint8_t, kMaxJoints> axis_state_{};
   std::uint32_t heartbeat_seen_{0};  // joints with a heartbeat since the last enable/disable request
-  std::uint32_t target_state_{0};    // the axis state the pending request asks for
+  std::uint32_t target_state_{0};    // the axis state the pending request asks for (and, enabled, keeps)
+  bool want_estimate_{false};        // the request confirms only with an encoder estimate (enables)
   const char* step_{""};             // that request, for messages
 };
 

@@ -59,6 +59,10 @@ class SimActuators final : public hal::JointActuators {
   }
   [[nodiscard]] bool enabled() const noexcept override { return enabled_; }
 
+  bool set_limp(bool limp) noexcept override {
+    limp_ = limp;
+    return true;
+  }
   hal::ActuatorStatus command_torque(std::span<const double> tau) noexcept override {
     if (tau.size() != static_cast<std::size_t>(N))
       return hal::ActuatorStatus::failure(hal::ActuatorError::bad_command, -1, "%zu torques for %d joints",
@@ -66,7 +70,7 @@ class SimActuators final : public hal::JointActuators {
     for (int j = 0; j < N; ++j) {
       const double t = tau[static_cast<std::size_t>(j)];
       if (!std::isfinite(t)) ++counters_.command_not_finite;
-      next_tau_(j) = std::isfinite(t) ? t : 0.0;
+      next_tau_(j) = std::isfinite(t) && !limp_ ? t : 0.0;
     }
     return hal::ActuatorStatus::success();
   }
@@ -140,6 +144,7 @@ class SimActuators final : public hal::JointActuators {
   int substeps_;
   bool enabled_ = false;
   Vec tau_ = Vec::Zero(), next_tau_ = Vec::Zero();
+  bool limp_ = false;  // set_limp: every torque is zero
   Vec true_q_, true_qd_;
   std::int64_t plant_ns_ = -1;  // the clock time the plant state belongs to (-1: not started)
   std::uint64_t steps_ = 0;
