@@ -306,6 +306,14 @@ class StreamTrajectory final : public Trajectory {
           play(t);
         }
         break;
+      case Mode::joining:
+        segment_.sample(t - segment_start_, out_);
+        if (t - segment_start_ >= segment_.duration()) {
+          a_ = joined_;
+          mode_ = Mode::playing;
+          play(t);
+        }
+        break;
       case Mode::playing: play(t); break;
     }
     out = out_;
@@ -316,7 +324,7 @@ class StreamTrajectory final : public Trajectory {
   [[nodiscard]] std::string_view kind() const noexcept override { return "stream"; }
 
  private:
-  enum class Mode : std::uint8_t { waiting, approaching, playing, slowing, holding };
+  enum class Mode : std::uint8_t { waiting, approaching, playing, joining, slowing, holding };
   static constexpr std::size_t kQueue = SetpointRing::kCapacity;
 
   [[nodiscard]] std::size_t n() const noexcept { return static_cast<std::size_t>(joints()); }
@@ -332,7 +340,7 @@ class StreamTrajectory final : public Trajectory {
   // a sender that started again is followed; only at the first sample after a restart are the
   // set-points not after the last one played dropped (they were in the ring before the enable).
   void drain(double t) noexcept {
-    const bool live = mode_ == Mode::approaching || mode_ == Mode::playing;
+    const bool live = mode_ == Mode::approaching || mode_ == Mode::playing || mode_ == Mode::joining;
     const double tau = t - offset_;
     StreamSetpoint s;
     for (std::size_t i = 0; i < SetpointRing::kCapacity && ring_.pop(s); ++i) {
@@ -394,14 +402,28 @@ class StreamTrajectory final : public Trajectory {
     }
     // A next set-point more than stream_timeout after a is a gap: the stream stopped in between.
     if (count_ > 0 && front().t - a_.t <= timeout_) {
-      if (extrapolating_) {  // join b from where the output went on, not from a
-        const double dt = tau - a_.t;
-        for (std::size_t j = 0; j < n(); ++j) a_.q[j] += a_.qd[j] * dt;
-        a_.t = tau;
-        a_.has_qd = true;
-        extrapolating_ = false;
+      if (!extrapolating_) {
+        interpolate(front(), tau);
+        return;
       }
-      interpolate(front(), tau);
+      // Join b from where the output went on, on a quintic within the approach limits: a
+      // set-point that came in just ahead of the playback would otherwise ask for any
+      // acceleration. Where the limits need longer than b is ahead, playback falls back by the
+      // difference (the lag grows), so b is still reached at its own time.
+      joined_ = front();
+      pop_front();
+      Setpoint to;
+      for (std::size_t j = 0; j < n(); ++j) {
+        to.q[j] = joined_.q[j];
+        if (!joined_.has_qd) joined_.qd[j] = (joined_.q[j] - out_.q[j]) / (joined_.t - tau);
+        to.qd[j] = joined_.qd[j];
+      }
+      const double T = std::max(joined_.t - tau, quintic_duration(joints(), out_, to, vmax_, amax_));
+      offset_ += T - (joined_.t - tau);
+      segment_ = QuinticSegment(joints(), out_, to, T);
+      segment_start_ = t;
+      extrapolating_ = false;
+      mode_ = Mode::joining;
       return;
     }
     const double dt = tau - a_.t;
@@ -480,7 +502,7 @@ class StreamTrajectory final : public Trajectory {
   Setpoint out_{};
   QuinticSegment segment_;
   double segment_start_ = 0.0, offset_ = 0.0;
-  StreamSetpoint a_{}, target_{};
+  StreamSetpoint a_{}, target_{}, joined_{};
   bool have_target_ = false, extrapolating_ = false, timed_out_ = false, first_drain_ = false;
   bool have_last_ = false;
   std::uint64_t last_seq_ = 0;

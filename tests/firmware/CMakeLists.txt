@@ -45,6 +45,9 @@ target_compile_definitions(telemetry_writer_test PRIVATE SSLBPINN_FW_CONFIG_DIR=
 # sslbpinn-fw run as a process: native builds only, like program_usage_test (what it checks of
 # files and locks does not depend on the ISA; the unit tests of the pieces run everywhere).
 if(NOT CMAKE_CROSSCOMPILING)
+  sslbpinn_add_test(fw_live_link_test SOURCES fw_live_link_test.cpp LIBS nlohmann_json::nlohmann_json)
+  add_dependencies(fw_live_link_test sslbpinn-fw)
+  target_compile_definitions(fw_live_link_test PRIVATE SSLBPINN_FW_BIN="$<TARGET_FILE:sslbpinn-fw>")
   sslbpinn_add_test(fw_outputs_test SOURCES fw_outputs_test.cpp LIBS sslbpinn_config nlohmann_json::nlohmann_json)
   add_dependencies(fw_outputs_test sslbpinn-fw)
   target_compile_definitions(fw_outputs_test PRIVATE SSLBPINN_FW_COMMAND="$<TARGET_FILE:sslbpinn-fw>"
@@ -59,6 +62,7 @@ endif()
 file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/realtime_labels.cmake CONTENT [[
 set_tests_properties(ControlLoop.SimTwoSecondsAt1kHz ControlLoop.SimHalfASecondAt10kHz
                      CanArmLoop.PlantGoesSilentSafeStopWithinFiveTicks
+                     FwLiveLink.FollowsTheStreamDropsTheBadSetPointsHoldsAfterTheTimeoutAndSendsTheState
                      PROPERTIES LABELS "unit;threads;realtime" RUN_SERIAL TRUE)
 ]])
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/realtime_labels.cmake)

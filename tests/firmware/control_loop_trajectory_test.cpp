@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -14,9 +16,19 @@
 
 #include <unistd.h>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+
+#include <thread>
+
 #include "counting_new.hpp"
 #include "sslbpinn/firmware/control_loop.hpp"
+#include "sslbpinn/firmware/setpoint_stream.hpp"
+#include "sslbpinn/firmware/telemetry_writer.hpp"
 #include "sslbpinn/firmware/trajectory.hpp"
+#include "sslbpinn/firmware/udp_endpoint.hpp"
+#include "sslbpinn/firmware/udp_state_sender.hpp"
 #include "sslbpinn/hal/clock.hpp"
 
 namespace fw = sslbpinn::firmware;
@@ -24,6 +36,7 @@ namespace hal = sslbpinn::hal;
 namespace fs = std::filesystem;
 
 using sslbpinn::testing::g_allocations;
+using sslbpinn::testing::t_allocations;
 
 namespace {
 
@@ -325,4 +338,93 @@ TEST(LoopTrajectory, TickAllocatesNothingWithEachSource) {
   }
 }
 
+// Both live links on: set-points streamed in on loopback by another thread (the receiver's thread
+// parses them), the state sent out by the telemetry thread; the loop's own thread still allocates
+// nothing, on the real clock, over the whole run.
+TEST(LoopTrajectory, TheLoopAllocatesNothingWithBothLiveLinksOn) {
+  fw::FwConfig c = arm(2);
+  c.runtime.trajectory.source = fw::TrajectorySource::stream;
+  c.loop.duration = 1.5;
+  c.safety.overrun_budget = 10000;  // the real clock on a shared machine: timing is not the point
+  c.safety.stall_periods = 100000;
+  const int state_rx = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  ASSERT_GE(state_rx, 0);
+  sockaddr_in any{};  // loopback, a port the kernel picks
+  any.sin_family = AF_INET;
+  any.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(state_rx, reinterpret_cast<const sockaddr*>(&any), sizeof any), 0);
+  socklen_t len = sizeof any;
+  ASSERT_EQ(::getsockname(state_rx, reinterpret_cast<sockaddr*>(&any), &len), 0);
+  c.telemetry.udp = "127.0.0.1:" + std::to_string(ntohs(any.sin_port));
+  c.telemetry.udp_decimation = 5;
+  fw::validate(c, "test");
+
+  const auto ring = std::make_unique<fw::SetpointRing>();
+  fw::StreamCounters counters;
+  sockaddr_in pick{};
+  pick.sin_family = AF_INET;
+  pick.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  fw::SetpointReceiver receiver(pick, 2, fw::joint_limits(c), *ring, counters);
+  fw::JointValues vmax{}, amax{};
+  fw::approach_limits(c.runtime.trajectory, 2, vmax, amax);
+  const std::unique_ptr<fw::Trajectory> stream = fw::make_stream_trajectory(2, *ring, counters, vmax, amax, 0.1, 0.02);
+  hal::MonotonicClock clock;
+  const std::unique_ptr<hal::JointActuators> sim = fw::make_sim_actuators(c, clock, 0);
+  const std::unique_ptr<fw::ControlLoop> loop =
+      fw::make_control_loop(c, *sim, clock, fw::LoopOptions{.trajectory = stream.get()});
+  loop->set_weights(fw::draw_initial_weights(0, 0.1, 2, false));
+  fw::UdpStateSender state(fw::parse_udp_endpoint(c.telemetry.udp, "test", "telemetry.udp"), {"shoulder", "elbow"},
+                           c.telemetry.udp_decimation);
+  fw::TelemetryOptions topt;
+  topt.state_udp = &state;
+  fw::TelemetryWriter writer(c, *loop, nullptr, topt);
+  // The state datagrams, read as they come (a socket buffer would not hold the run's).
+  std::atomic<bool> stop_reading{false};
+  std::size_t received = 0;
+  std::thread reader([&] {
+    const timeval tv{0, 50'000};
+    (void)::setsockopt(state_rx, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    char buf[8192];
+    while (!stop_reading.load())
+      if (::recv(state_rx, buf, sizeof buf, 0) > 0) ++received;
+  });
+  writer.start();
+  receiver.start();
+  std::atomic<bool> done{false};
+  std::thread sender([&] {
+    const int s = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_in to = fw::parse_udp_endpoint("127.0.0.1:" + std::to_string(receiver.port()), "test", "udp");
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int seq = 0; !done.load(); ++seq) {
+      const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      char text[160];
+      const int n = std::snprintf(text, sizeof text, R"({"t": %.6f, "seq": %d, "q": [%.6f, %.6f]})", t, seq,
+                                  0.1 * std::sin(t), -0.1 * std::sin(t));
+      (void)::sendto(s, text, static_cast<std::size_t>(n), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to);
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    ::close(s);
+  });
+
+  ASSERT_TRUE(loop->enable());
+  const std::size_t before = t_allocations;
+  fw::LoopRequests rq;
+  loop->run(rq);
+  const std::size_t during = t_allocations - before;
+  done = true;
+  sender.join();
+  receiver.stop();
+  writer.stop();
+  EXPECT_EQ(during, 0u);
+  EXPECT_EQ(loop->supervisor().reason(), fw::StopReason::shutdown);
+  EXPECT_GT(counters.accepted.load(), 100u);
+  EXPECT_GT(state.sent(), 100u);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the last ones in flight on loopback
+  stop_reading = true;
+  reader.join();
+  ::close(state_rx);
+  EXPECT_EQ(received, state.sent());
+}
+
 }  // namespace
+

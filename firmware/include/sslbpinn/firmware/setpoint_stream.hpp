@@ -120,7 +120,9 @@ class SetpointReceiver {
 //    SetpointRing::kCapacity (overflow counts as ring_full).
 //  - Past the newest set-point (or before one more than stream_timeout after it, a gap): the
 //    output goes on at its velocity (qd as given, else the last segment's) with qdd = 0; a
-//    set-point that arrives in time is joined from the current output. After stream_timeout,
+//    set-point that arrives in time is joined from the current output on a quintic within the
+//    approach limits (playback falls back by what that needs beyond the set-point's own time:
+//    the lag grows). After stream_timeout,
 //    counts a timeout and slows to rest on a quintic whose |qdd| <= approach_acceleration
 //    (T = max_j 1.5 |qd_j| / a_j, ending at q + qd T / 2), then holds that pose: the arm stays
 //    enabled.
