@@ -105,7 +105,7 @@ std::string format_trajectory_plan(const FwConfig& c, const std::vector<double>&
   const bool approach = tc.approach.value_or(true);
   std::string p;
   if (tc.source == TrajectorySource::stream) {
-    p += printf_text("trajectory: stream: set-points from udp %s, playback %s behind the newest, a hold after %s "
+    p += printf_text("trajectory: stream: set-points from udp %s, played at least %s behind the sender, a hold after %s "
                      "without one\n",
                      tc.udp.c_str(), seconds_text(tc.stream_delay).c_str(), seconds_text(tc.stream_timeout).c_str());
     p += "  the arm holds the pose measured at enable until the first set-point, then approaches it\n";

@@ -36,7 +36,8 @@ target_compile_definitions(control_loop_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${P
 sslbpinn_add_test(can_arm_loop_test SOURCES can_arm_loop_test.cpp LIBS sslbpinn_fw sslbpinn_can_plant
   LABELS unit threads)
 target_compile_definitions(can_arm_loop_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
-sslbpinn_add_test(control_loop_trajectory_test SOURCES control_loop_trajectory_test.cpp LIBS sslbpinn_fw)
+sslbpinn_add_test(control_loop_trajectory_test SOURCES control_loop_trajectory_test.cpp LIBS sslbpinn_fw
+  LABELS unit threads)  # one test runs both live links
 target_compile_definitions(control_loop_trajectory_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 sslbpinn_add_test(control_loop_hold_test SOURCES control_loop_hold_test.cpp LIBS sslbpinn_fw)
 target_compile_definitions(control_loop_hold_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")

@@ -249,6 +249,73 @@ TEST(ProgramUsage, CheckConfigPrintsThePlanOfEveryShippedConfiguration) {
   EXPECT_FALSE(std::filesystem::exists(dir / "w.toml"));
 }
 
+// The trajectory in the plan: its source, duration, each joint's range and peaks, the approach
+// limits and, with --from, the approach from that pose; a trajectory outside a joint's limits is
+// refused by the check and by a start alike, before anything moves.
+TEST(ProgramUsage, CheckConfigPrintsTheTrajectoryAndTheApproachFromAPose) {
+  TempDir dir;
+  const std::string odrive = std::string(SSLBPINN_FW_CONFIG_DIR) + "/fw-can-odrive.toml";
+  const Exit r = run(dir, SSLBPINN_FW_BIN, {"--check-config", odrive, "--from", "0.4,-0.3"});
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("\ntrajectory: waypoints (4), 9 s, then holds its last pose\n"), std::string::npos) << r.output;
+  // The shoulder goes 0 -> 0.5 -> -0.2 (passed at -0.1 rad/s, so it dips below) -> 0 in 3 s segments.
+  EXPECT_NE(r.output.find("\n  shoulder           [-0.2376, 0.5]"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("within shoulder 0.5 rad/s 1 rad/s^2, elbow 0.5 rad/s 1 rad/s^2"), std::string::npos)
+      << r.output;
+  // 0.4 rad at rest to rest within 1 rad/s^2: sqrt(10 * 0.4 / sqrt(3)) = 1.52 s.
+  EXPECT_NE(r.output.find("\n  from --from: 1.52 s, 0.4 rad at most (shoulder)\n"), std::string::npos) << r.output;
+
+  const Exit hold = run(dir, SSLBPINN_FW_BIN, {"--check-config", dir.write("hold.toml", "").string()});
+  EXPECT_NE(hold.output.find("\ntrajectory: hold, no end"), std::string::npos) << hold.output;
+
+  // --from needs one angle per joint, and --check-config.
+  const Exit few = run(dir, SSLBPINN_FW_BIN, {"--check-config", odrive, "--from", "0.4"});
+  EXPECT_EQ(few.code, 2);
+  EXPECT_EQ(first_line(few.output), "sslbpinn-fw: command line: --from = 0.4 (1 values); allowed: 2 comma-separated "
+                                    "angles [rad], one per joint");
+  const Exit alone = run(dir, SSLBPINN_FW_BIN, {"--from", "0.4,0.3"});
+  EXPECT_EQ(alone.code, 2);
+  EXPECT_EQ(first_line(alone.output), "sslbpinn-fw: command line: --from = 0.4,0.3; allowed: only with --check-config");
+
+  // A waypoint beyond a joint's position_max: refused, naming the waypoint, the joint and the value.
+  const std::string far = dir.write("far.toml",
+                                    "[[joints]]\nname = \"a\"\nposition_max = 1.0\n[[joints]]\nname = \"b\"\n"
+                                    "[trajectory]\nsource = \"waypoints\"\n"
+                                    "[[trajectory.waypoints]]\nt = 0.0\nq = [0.0, 0.0]\n"
+                                    "[[trajectory.waypoints]]\nt = 2.0\nq = [1.5, 0.0]\n")
+                              .string();
+  const Exit check = run(dir, SSLBPINN_FW_BIN, {"--check-config", far, "--duration", "1"});
+  EXPECT_EQ(check.code, 2) << check.output;
+  EXPECT_NE(check.output.find("trajectory.waypoints"), std::string::npos) << check.output;
+  EXPECT_NE(check.output.find("waypoint 2"), std::string::npos) << check.output;
+  EXPECT_NE(check.output.find("joint a"), std::string::npos) << check.output;
+  EXPECT_NE(check.output.find("1.5"), std::string::npos) << check.output;
+  const Exit start = run(dir, SSLBPINN_FW_BIN, {"--config", far, "--no-rt", "--quiet", "--duration", "1"});
+  EXPECT_EQ(start.code, 2) << start.output;
+  EXPECT_EQ(first_line(start.output), first_line(check.output));
+}
+
+// --limp: the drives at zero torque, and each joint's reading printed a few times a second (with
+// the motor-side value zero_offset is set from) until the duration ends.
+TEST(ProgramUsage, LimpPrintsEachJointsPositionAFewTimesASecond) {
+  TempDir dir;
+  const std::string cfg = dir.write("limp.toml",
+                                    "[[joints]]\nname = \"hip\"\nsign = -1.0\ngear_ratio = 2.0\nzero_offset = 0.5\n"
+                                    "[[joints]]\nname = \"knee\"\n[simulation]\nq0 = [0.25, -0.1]\nnoise = false\n"
+                                    "[safety]\noverrun_budget = 10000\n")
+                              .string();
+  const Exit r = run(dir, SSLBPINN_FW_BIN, {"--config", cfg, "--limp", "--no-rt", "--duration", "1.2"});
+  EXPECT_EQ(r.code, 0) << r.output;
+  std::size_t lines = 0;
+  for (std::size_t at = r.output.find("limp: t "); at != std::string::npos; at = r.output.find("limp: t ", at + 1)) ++lines;
+  EXPECT_GE(lines, 4u) << r.output;
+  EXPECT_LE(lines, 7u) << r.output;
+  // At rest at q0 with no torque: hip reads 0.25 rad, the motor 0.5 + (-1) 2 0.25 = 0.
+  EXPECT_NE(r.output.find("| hip q +0.2500 rad qd +0.000 rad/s (motor +0.0000)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("| knee q -0.1000 rad qd +0.000 rad/s (motor -0.1000)"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("weights saved"), std::string::npos);
+}
+
 TEST(ProgramUsage, CheckConfigRefusesWhatAStartRefusesWithTheSameMessage) {
   TempDir dir;
   const std::string overloaded = dir.write("busy.toml",
