@@ -108,6 +108,9 @@ int run_fw(int argc, char** argv) {
   app.add_flag("--no-rt", no_rt, "skip mlockall, SCHED_FIFO, affinity and cpu_dma_latency");
   app.add_flag("--quiet", quiet, "no status line");
   app.footer(
+      "Motion: [trajectory] says what the arm follows (default: hold the pose found at enable); every enable\n"
+      "and re-enable starts with an approach from the measured pose (docs/trajectories.md). Live link over UDP:\n"
+      "[telemetry] udp (state out), [trajectory] source = \"stream\" (set-points in) (docs/live-link.md).\n"
       "Signals: SIGINT, SIGTERM, SIGHUP and every other terminating one stop (zero torque, then disable); a\n"
       "crash (SIGSEGV, SIGABRT, ...) sends zero torque and the disable itself before the process dies; SIGPIPE\n"
       "is ignored. SIGUSR1 re-enables after a safe stop when safety.on_safe_stop = \"hold\".\n"

@@ -317,4 +317,87 @@ TEST(ControllerToml, NewNamesAndTheirDeprecatedAliases) {
   expect_contains(error_of("[weights]\ninit_bound = -1.0\n"), {"weights.init_bound", "-1"});
 }
 
+// [trajectory]: every key read into its field; the table's own checks (the per-source ones against
+// the joints are make_trajectory's, tested with it).
+TEST(ControllerToml, TrajectoryTableKeys) {
+  const RuntimeConfig c = parse_config(R"(
+[trajectory]
+source = "waypoints"
+approach = true
+approach_velocity = 0.8
+approach_acceleration = [2.0, 3.0]
+after_end = "loop"
+centre = [0.1, 0.2]
+amplitudes = [[0.1, 0.05], []]
+frequencies = [[0.5, 2.0], []]
+phases = [[0.0, 1.0], []]
+udp = "127.0.0.1:9000"
+stream_timeout = 0.5
+stream_delay = 0.05
+[[trajectory.waypoints]]
+t = 0.0
+q = [0.0, 0.0]
+[[trajectory.waypoints]]
+t = 1.5
+q = [0.3, -0.2]
+qd = [0.1, 0.0]
+)", "dir/traj.toml");
+  const firmware::TrajectoryConfig& t = c.trajectory;
+  EXPECT_EQ(t.source, firmware::TrajectorySource::waypoints);
+  ASSERT_TRUE(t.approach.has_value());
+  EXPECT_TRUE(*t.approach);
+  EXPECT_EQ(t.approach_velocity, std::vector<double>{0.8});
+  EXPECT_EQ(t.approach_acceleration, (std::vector<double>{2.0, 3.0}));
+  firmware::JointValues v{}, a{};
+  firmware::approach_limits(t, 2, v, a);
+  EXPECT_EQ(v[1], 0.8);
+  EXPECT_EQ(a[1], 3.0);
+  EXPECT_EQ(t.after_end, firmware::AfterEnd::loop);
+  EXPECT_EQ(t.centre, (std::vector<double>{0.1, 0.2}));
+  ASSERT_EQ(t.amplitudes.size(), 2u);
+  EXPECT_EQ(t.amplitudes[0], (std::vector<double>{0.1, 0.05}));
+  EXPECT_TRUE(t.frequencies[1].empty());
+  EXPECT_EQ(t.phases[0][1], 1.0);
+  EXPECT_EQ(t.udp, "127.0.0.1:9000");
+  EXPECT_EQ(t.stream_timeout, 0.5);
+  EXPECT_EQ(t.stream_delay, 0.05);
+  ASSERT_EQ(t.waypoints.size(), 2u);
+  EXPECT_EQ(t.waypoints[1].t, 1.5);
+  EXPECT_EQ(t.waypoints[1].q, (std::vector<double>{0.3, -0.2}));
+  EXPECT_EQ(t.waypoints[1].qd, (std::vector<double>{0.1, 0.0}));
+  EXPECT_TRUE(t.waypoints[0].qd.empty());
+  // A relative file is found beside the configuration.
+  EXPECT_EQ(parse_config("[trajectory]\nsource = \"csv\"\nfile = \"p.csv\"\n", "dir/traj.toml").trajectory.base_dir,
+            std::filesystem::path("dir"));
+  // Defaults: the paper's trajectory, the approach unset (each program decides), 0.5 rad/s, 1 rad/s^2.
+  const RuntimeConfig d = parse_config("", "empty.toml");
+  EXPECT_EQ(d.trajectory.source, firmware::TrajectorySource::paper);
+  EXPECT_FALSE(d.trajectory.approach.has_value());
+  firmware::approach_limits(d.trajectory, 2, v, a);
+  EXPECT_EQ(v[0], 0.5);
+  EXPECT_EQ(a[0], 1.0);
+}
+
+TEST(ControllerToml, TrajectoryTableRefusals) {
+  expect_contains(error_of("[trajectory]\nsource = \"spline\"\n"),
+                  {"trajectory.source = \"spline\"", "\"paper\", \"hold\", \"waypoints\", \"csv\", \"multisine\", \"stream\""});
+  expect_contains(error_of("[trajectory]\nfiel = \"a.csv\"\n"), {"trajectory.fiel", "the keys of [trajectory]:", "file"});
+  expect_contains(error_of("[trajectory]\nsource = \"csv\"\n"), {"trajectory.file = missing"});
+  expect_contains(error_of("[trajectory]\napproach_velocity = [0.5, 0.5, 0.5]\n"),
+                  {"trajectory.approach_velocity", "(3 values)", "an array of 2 numbers, one per joint"});
+  expect_contains(error_of("[trajectory]\napproach_acceleration = 0.0\n"),
+                  {"trajectory.approach_acceleration = 0", "(0, 1000]"});
+  expect_contains(error_of("[trajectory]\nstream_timeout = 20.0\n"), {"trajectory.stream_timeout = 20", "(0, 10]"});
+  expect_contains(error_of("[trajectory]\nstream_delay = -0.1\n"), {"trajectory.stream_delay = -0.1", "[0, 1]"});
+  expect_contains(error_of("[trajectory]\namplitudes = [0.1, 0.2]\n"), {"trajectory.amplitudes", "arrays of"});
+  expect_contains(error_of("[[trajectory.waypoints]]\nq = [0.0, 0.0]\n"), {"trajectory.waypoints[1].t = missing"});
+  expect_contains(error_of("[[trajectory.waypoints]]\nt = 1.0\nqdd = [0.0, 0.0]\n"), {"trajectory.waypoints[1].qdd"});
+  expect_contains(error_of("[trajectory]\napproach = 1\n"), {"trajectory.approach = 1", "true or false"});
+  // simulation.literal_typo is the deprecated name of trajectory.literal_typo.
+  EXPECT_TRUE(parse_config("[simulation]\nliteral_typo = true\n", "old.toml").trajectory.literal_typo);
+  EXPECT_TRUE(parse_config("[trajectory]\nliteral_typo = true\n", "new.toml").trajectory.literal_typo);
+  expect_contains(error_of("[simulation]\nliteral_typo = true\n[trajectory]\nliteral_typo = false\n"),
+                  {"simulation.literal_typo", "trajectory.literal_typo alone"});
+}
+
 }  // namespace

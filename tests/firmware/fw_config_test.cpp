@@ -80,6 +80,10 @@ TEST(FwConfig, BadValuesNameKeyValueAndRange) {
   };
   const Case cases[] = {
       {"[loop]\nrate = 50000.0\n", "loop.rate", "50000", "[1, 20000]"},
+      {"[telemetry]\nudp = \"localhost\"\n", "telemetry.udp", "\"localhost\"", "an IPv4 address and port"},
+      {"[telemetry]\nudp_decimation = 0\n", "telemetry.udp_decimation", "0", "[1, 1000000]"},
+      {"[trajectory]\nsource = \"stream\"\nudp = \"127.0.0.1:70000\"\n", "trajectory.udp", "\"127.0.0.1:70000\"",
+       "an IPv4 address and port"},
       {"[loop]\nrate = \"fast\"\n", "loop.rate", "\"fast\"", "a number"},
       {"[loop]\npriority = 120\n", "loop.priority", "120", "[0, 99]"},
       {"[loop]\ncpu = -2\n", "loop.cpu", "-2", "[-1, 1023]"},

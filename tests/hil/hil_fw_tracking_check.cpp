@@ -10,7 +10,7 @@
 //     (MIT: enter, commands and exit; ODrive: an estimate per command), at the loop's rate;
 //   * the torques on the wire are fw.csv's tau_<joint>, to the protocol's resolution;
 //   * the run ended by its duration, no stale tick, no missing, duplicate or foreign reply;
-//   * the tracking error is within 10 % of the same configuration's loop over the in-process arm
+//   * the tracking error is within 10 % (2 mrad at least) of the same configuration's loop over the in-process arm
 //     (no noise, the same weights): the CAN path changes nothing the controller sees;
 //   * every torque the loop sent (fw.csv's tau_<joint>, which the wire carries) is within the
 //     joint's torque_max from the first command: nothing was clamped;
@@ -305,8 +305,11 @@ int run(int argc, char** argv) {
 
   const double rms = stats["rms_e"].get<double>();
   const double ref = in_process_rms(cfg, static_cast<double>(ticks) / rate);
-  check(std::abs(rms - ref) <= 0.1 * ref, "tracking RMS |e| " + std::to_string(rms) + " rad over CAN within 10 % of " +
-                                              std::to_string(ref) + " rad in process");
+  // Within 10 %, or 2 mrad where the error is that small: the drives' readings are quantized (an
+  // MIT velocity to 0.024 rad/s over +-50 rad/s), which the in-process arm's are not.
+  check(std::abs(rms - ref) <= std::max(0.1 * ref, 0.002),
+        "tracking RMS |e| " + std::to_string(rms) + " rad over CAN within 10 % (or 2 mrad) of " + std::to_string(ref) +
+            " rad in process");
   std::printf("hil_fw_tracking_check: %zu joints on %zu bus(es), %zu ticks, RMS |e| %.5f rad over CAN, %.5f rad in "
               "process (%+.2f %%): %s\n",
               cfg.joints.size(), buses.size(), ticks, rms, ref, 100.0 * (rms - ref) / ref,
