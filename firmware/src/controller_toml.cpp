@@ -132,13 +132,9 @@ std::vector<std::vector<double>> list_of_lists(const toml::node& n, const char* 
     if (ra == nullptr || ra->size() > 64) throw ConfigError(source, std::string("trajectory.") + key, node_text(n), allowed);
     std::vector<double> v;
     for (const toml::node& e : *ra) {
-      if (const auto* f = e.as_floating_point()) {
-        v.push_back(f->get());
-      } else if (const auto* i = e.as_integer()) {
-        v.push_back(static_cast<double>(i->get()));
-      } else {
-        throw ConfigError(source, std::string("trajectory.") + key, node_text(n), allowed);
-      }
+      const std::optional<double> x = detail::number_of(e);
+      if (!x) throw ConfigError(source, std::string("trajectory.") + key, node_text(n), allowed);
+      v.push_back(*x);
     }
     out.push_back(std::move(v));
   }

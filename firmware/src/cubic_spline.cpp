@@ -144,29 +144,13 @@ std::size_t find_interval(std::span<const double> knots, double x) noexcept {
   return std::min(k - 1, knots.size() - 2);
 }
 
-CubicExtremes extremes(const CubicPiece& p, double h) noexcept {
-  CubicExtremes e{};
+Extremes extremes(const CubicPiece& p, double h) noexcept {
+  const CubicDerivatives at0 = evaluate(p, 0.0);
+  Extremes e = Extremes::at(0.0, at0.q, at0.qd);
   const auto consider = [&](double s) {
     const CubicDerivatives v = evaluate(p, s);
-    if (v.q < e.q_min) {
-      e.q_min = v.q;
-      e.s_q_min = s;
-    }
-    if (v.q > e.q_max) {
-      e.q_max = v.q;
-      e.s_q_max = s;
-    }
-    if (v.qd < e.qd_min) {
-      e.qd_min = v.qd;
-      e.s_qd_min = s;
-    }
-    if (v.qd > e.qd_max) {
-      e.qd_max = v.qd;
-      e.s_qd_max = s;
-    }
+    e.consider(s, v.q, v.qd);
   };
-  const CubicDerivatives at0 = evaluate(p, 0.0);
-  e = {at0.q, 0.0, at0.q, 0.0, at0.qd, 0.0, at0.qd, 0.0};
   consider(h);
   const auto inside = [&](double s) {
     if (s > 0.0 && s < h) consider(s);

@@ -42,10 +42,30 @@ struct CubicDerivatives {
 
 // The extreme values of q and qd over s in [0, h], and where they are: at the ends or at the
 // roots of qd (for q) and qdd (for qd), found in closed form.
-struct CubicExtremes {
+// The least and largest q and qd of a segment, and where (s from its start) they are.
+struct Extremes {
   double q_min, s_q_min, q_max, s_q_max;
   double qd_min, s_qd_min, qd_max, s_qd_max;
+  [[nodiscard]] static Extremes at(double s, double q, double qd) noexcept { return {q, s, q, s, qd, s, qd, s}; }
+  void consider(double s, double q, double qd) noexcept {
+    if (q < q_min) {
+      q_min = q;
+      s_q_min = s;
+    }
+    if (q > q_max) {
+      q_max = q;
+      s_q_max = s;
+    }
+    if (qd < qd_min) {
+      qd_min = qd;
+      s_qd_min = s;
+    }
+    if (qd > qd_max) {
+      qd_max = qd;
+      s_qd_max = s;
+    }
+  }
 };
-[[nodiscard]] CubicExtremes extremes(const CubicPiece& p, double h) noexcept;
+[[nodiscard]] Extremes extremes(const CubicPiece& p, double h) noexcept;
 
 }  // namespace sslbpinn::firmware

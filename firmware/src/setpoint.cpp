@@ -23,22 +23,14 @@ QuinticSegment::QuinticSegment(int joints, const Setpoint& from, const Setpoint&
 }
 
 void QuinticSegment::sample(double s, Setpoint& out) const noexcept {
-  if (!(s > 0.0) || duration_ <= 0.0) {
-    const Setpoint& e = (duration_ <= 0.0 && s > 0.0) ? to_ : from_;
+  const bool before = !(s > 0.0);  // NaN too
+  if (before || s >= duration_) {
+    const Setpoint& e = before ? from_ : to_;
     for (int j = 0; j < joints_; ++j) {
       const auto u = static_cast<std::size_t>(j);
       out.q[u] = e.q[u];
       out.qd[u] = e.qd[u];
       out.qdd[u] = e.qdd[u];
-    }
-    return;
-  }
-  if (s >= duration_) {
-    for (int j = 0; j < joints_; ++j) {
-      const auto u = static_cast<std::size_t>(j);
-      out.q[u] = to_.q[u];
-      out.qd[u] = to_.qd[u];
-      out.qdd[u] = to_.qdd[u];
     }
     return;
   }

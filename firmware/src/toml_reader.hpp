@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <initializer_list>
 #include <sstream>
 #include <string>
@@ -34,6 +35,13 @@ inline std::string node_text(const toml::node& n) {
   std::ostringstream s;
   n.visit([&s](const auto& v) { s << v; });
   return s.str();
+}
+
+// A TOML integer or float as a double; nullopt for anything else.
+inline std::optional<double> number_of(const toml::node& n) {
+  if (const auto* f = n.as_floating_point()) return f->get();
+  if (const auto* i = n.as_integer()) return static_cast<double>(i->get());
+  return std::nullopt;
 }
 
 // Parses a whole TOML document; a syntax error names the file, line and column.
@@ -68,13 +76,9 @@ class TableReader {
   void number(const char* key, double& out) {
     const toml::node* n = find(key);
     if (n == nullptr) return;
-    if (const auto* f = n->as_floating_point()) {
-      out = f->get();
-    } else if (const auto* i = n->as_integer()) {
-      out = static_cast<double>(i->get());
-    } else {
-      fail(key, *n, "a number");
-    }
+    const std::optional<double> x = number_of(*n);
+    if (!x) fail(key, *n, "a number");
+    out = *x;
   }
 
   void integer(const char* key, int& out, int lo, int hi) {
@@ -121,13 +125,9 @@ class TableReader {
     if (a == nullptr || a->empty() || a->size() > max_count) fail(key, *n, allowed);
     std::vector<double> v;
     for (const toml::node& e : *a) {
-      if (const auto* f = e.as_floating_point()) {
-        v.push_back(f->get());
-      } else if (const auto* in = e.as_integer()) {
-        v.push_back(static_cast<double>(in->get()));
-      } else {
-        fail(key, *n, allowed);
-      }
+      const std::optional<double> x = number_of(e);
+      if (!x) fail(key, *n, allowed);
+      v.push_back(*x);
     }
     out = std::move(v);
   }

@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "cubic_spline.hpp"
 #include "sslbpinn/core/trajectory.hpp"
 #include "sslbpinn/firmware/config_error.hpp"
 #include "sslbpinn/firmware/controller_toml.hpp"
@@ -131,14 +132,10 @@ class WaypointSource final : public Trajectory {
 };
 
 // The extreme q and qd of one joint on a segment and where they are (s from the segment's start).
-struct SegmentExtremes {
-  double q_min, s_q_min, q_max, s_q_max, qd_min, s_qd_min, qd_max, s_qd_max;
-};
-
 // 64 samples, then bisection where qd changes sign (an extremum of q) or qdd does (of qd): the
 // quintic's qd has at most 4 roots and qdd at most 3, so only extrema of two roots closer than
 // 1/64 of the segment, whose values are within the samples' spread, can be missed.
-SegmentExtremes segment_extremes(const QuinticSegment& seg, int joint) noexcept {
+Extremes segment_extremes(const QuinticSegment& seg, int joint) noexcept {
   constexpr int kSamples = 64;
   const std::size_t u = index(joint);
   const double T = seg.duration();
@@ -147,25 +144,9 @@ SegmentExtremes segment_extremes(const QuinticSegment& seg, int joint) noexcept 
     seg.sample(s, p);
     return std::array<double, 3>{p.q[u], p.qd[u], p.qdd[u]};
   };
-  SegmentExtremes e{};
-  const auto consider = [&](double s, const std::array<double, 3>& v) {
-    if (v[0] < e.q_min) {
-      e.q_min = v[0];
-      e.s_q_min = s;
-    }
-    if (v[0] > e.q_max) {
-      e.q_max = v[0];
-      e.s_q_max = s;
-    }
-    if (v[1] < e.qd_min) {
-      e.qd_min = v[1];
-      e.s_qd_min = s;
-    }
-    if (v[1] > e.qd_max) {
-      e.qd_max = v[1];
-      e.s_qd_max = s;
-    }
-  };
+  std::array<double, 3> prev = at(0.0);
+  Extremes e = Extremes::at(0.0, prev[0], prev[1]);
+  const auto consider = [&](double s, const std::array<double, 3>& v) { e.consider(s, v[0], v[1]); };
   // The root of derivative `d` (1: qd, 2: qdd) between a and b, where it changes sign.
   const auto refine = [&](double a, double b, std::size_t d) {
     double fa = at(a)[d];
@@ -182,8 +163,6 @@ SegmentExtremes segment_extremes(const QuinticSegment& seg, int joint) noexcept 
     const double s = 0.5 * (a + b);
     consider(s, at(s));
   };
-  std::array<double, 3> prev = at(0.0);
-  e = {prev[0], 0.0, prev[0], 0.0, prev[1], 0.0, prev[1], 0.0};
   for (int i = 1; i <= kSamples; ++i) {
     const double s0 = T * (i - 1) / kSamples, s1 = T * i / kSamples;
     const std::array<double, 3> cur = at(s1);
@@ -242,7 +221,7 @@ std::unique_ptr<Trajectory> make_waypoints(const std::vector<Waypoint>& waypoint
     segments.emplace_back(n, points[i], points[i + 1], times[i + 1] - times[i]);
     for (int j = 0; j < n; ++j) {
       const JointLimitsView& l = limits[index(j)];
-      const SegmentExtremes e = segment_extremes(segments.back(), j);
+      const Extremes e = segment_extremes(segments.back(), j);
       const std::string at =
           "between waypoints " + std::to_string(i + 1) + " and " + std::to_string(i + 2) + ", joint " + l.name + ": ";
       const auto t_of = [&](double s) { return " at t = " + format_short(times[i] + s) + " s"; };

@@ -268,7 +268,7 @@ std::unique_ptr<Trajectory> make_csv_trajectory(const CsvRows& rows, AfterEnd af
     const JointLimitsView& l = limits[j];
     for (std::size_t k = 0; k < intervals; ++k) {
       pieces[k * joints + j] = p[k];
-      const CubicExtremes e = extremes(p[k], knots[k + 1] - knots[k]);
+      const Extremes e = extremes(p[k], knots[k + 1] - knots[k]);
       // Composed only for a refusal: a file may have many thousands of intervals.
       const auto at = [&] { return between(k) + ", joint " + l.name + ": "; };
       const CubicPiece& c = p[k];
