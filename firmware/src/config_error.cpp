@@ -1,6 +1,7 @@
 // ConfigError's message: "<file>: <key> = <value>; allowed: <allowed>".
 #include "sslbpinn/firmware/config_error.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <system_error>
@@ -22,7 +23,7 @@ std::string message(const std::string& file, const std::string& key, const std::
 
 std::string shorten_echo(std::string text, std::size_t max) {
   if (text.size() <= max) return text;
-  std::size_t cut = kEchoKept;
+  std::size_t cut = std::min(kEchoKept, max);  // a limit below kEchoKept keeps that much
   // Not inside a UTF-8 sequence: back up over continuation bytes.
   while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;
   const std::size_t n = text.size();

@@ -293,6 +293,8 @@ TEST(ControllerToml, LongValuesAreShortenedInTheMessage) {
   // File names are paths: cut only beyond PATH_MAX.
   const std::string path = "/" + std::string(300, 'p') + ".toml";
   EXPECT_EQ(ConfigError(path, "gains.k1", "-1", "a finite number >= 0").file(), path);
+  // A limit below the part kept: cut at the limit (not read past a short text's end).
+  EXPECT_EQ(firmware::shorten_echo(std::string(60, 'x'), 50), std::string(50, 'x') + "... (60 bytes)");
   EXPECT_EQ(ConfigError(std::string(5000, 'p'), "", "x", "y").file().size(), 120u + std::string("... (5000 bytes)").size());
   const std::string utf8 = firmware::shorten_echo(std::string(119, 'a') + "\xC3\xA9" + std::string(100, 'b'));
   EXPECT_EQ(utf8, std::string(119, 'a') + "... (221 bytes)");
