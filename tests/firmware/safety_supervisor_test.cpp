@@ -202,6 +202,23 @@ TEST(SafetySupervisor, SignalAndShutdown) {
   EXPECT_FALSE(s.request_reenable(2));  // a signal ends the run
 }
 
+// A notice is logged as a transition to the same state and changes nothing else: in safe-stop the
+// stop's reason stays (the re-enable and the exit code read it).
+TEST(SafetySupervisor, ANoticeKeepsTheStateAndTheStopReason) {
+  Sup s = running();
+  Sup::Input end;
+  end.shutdown = true;
+  EXPECT_TRUE(s.check(end, 5));
+  const std::uint64_t before = s.transitions();
+  s.notice(6, "approach done: tracking starts");
+  EXPECT_EQ(s.transitions(), before + 1);
+  EXPECT_EQ(s.state(), SupervisorState::safe_stop);
+  EXPECT_EQ(s.reason(), StopReason::shutdown);
+  EXPECT_EQ(s.last_transition().text(), "approach done: tracking starts");
+  EXPECT_EQ(s.last_transition().from, SupervisorState::safe_stop);
+  EXPECT_EQ(s.last_transition().to, SupervisorState::safe_stop);
+}
+
 TEST(SafetySupervisor, ActuatorFault) {
   Sup::Input in;
   in.fault = sslbpinn::hal::ActuatorStatus::failure(sslbpinn::hal::ActuatorError::tx_queue_stuck, -1,

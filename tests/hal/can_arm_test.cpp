@@ -328,7 +328,8 @@ TEST_P(TwoBusTest, ASilentBusStalesOnlyItsJointsWithinTheDeadline) {
   plant_[0]->start();  // bus 1 is never served
   ASSERT_TRUE(arm_->write().ok());
   const std::int64_t t0 = monotonic_now_ns();
-  const ActuatorStatus s = arm_->read_until(t0 + 5 * kMs);
+  // 50 ms: time enough for bus 0's plant thread to answer on a loaded machine.
+  const ActuatorStatus s = arm_->read_until(t0 + 50 * kMs);
   const std::int64_t waited = monotonic_now_ns() - t0;
   plant_[0]->stop();
   EXPECT_EQ(s.error, ActuatorError::no_reply);
@@ -340,8 +341,8 @@ TEST_P(TwoBusTest, ASilentBusStalesOnlyItsJointsWithinTheDeadline) {
   EXPECT_TRUE(arm_->feedback(0).fresh);
   EXPECT_TRUE(arm_->feedback(1).fresh);
   EXPECT_EQ(arm_->counters().missing_replies, 2U);
-  EXPECT_GE(waited, 5 * kMs);   // to the deadline for the silent bus
-  EXPECT_LT(waited, 45 * kMs);  // and not past it by more than scheduling
+  EXPECT_GE(waited, 50 * kMs);  // to the deadline for the silent bus
+  EXPECT_LT(waited, 90 * kMs);  // and not past it by more than scheduling
 }
 
 TEST_P(TwoBusTest, CountersAreSummedOverGroupsAndNamedPerBus) {

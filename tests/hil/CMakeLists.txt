@@ -251,6 +251,9 @@ if(TARGET hil_portable AND TARGET sslbpinn_fw)
       ARGS ${config} ${buses} 5 ${t}
       ICOUNT_SHIFT ${_shift}
       CHECK hil_fw_tracking_check --seconds 5)
+    # Exact lock step (no stale tick, no missed reply): alone, as a loaded host stretches the
+    # guest's idle time (one stale tick of three joints beside other tests and two busy loops).
+    set_tests_properties(hil.tracking_${name} PROPERTIES RUN_SERIAL TRUE)
   endforeach()
 
   # A trajectory from a file, from a start pose away from it: the approach is on the bus, every
@@ -262,6 +265,7 @@ if(TARGET hil_portable AND TARGET sslbpinn_fw)
     ARGS fw-hil-csv.toml 1 5 --protocol mit --q0 0.7,-0.5
     ICOUNT_SHIFT 1
     CHECK hil_fw_tracking_check --seconds 5)
+  set_tests_properties(hil.tracking_csv_from_away PROPERTIES RUN_SERIAL TRUE)
 
   add_executable(hil_fw_check hil_fw_check.cpp)
   target_include_directories(hil_fw_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
