@@ -238,10 +238,11 @@ if(TARGET hil_portable AND TARGET sslbpinn_fw)
   foreach(t IN LISTS _tracking)
     string(REPLACE "|" ";" t "${t}")
     list(POP_FRONT t name config buses)
-    # Four links cost the plant four times three links' integration: at 1 ns per instruction its
-    # round fits the read deadline.
+    # Three and four links cost the plant three and four times one link's integration: at 1 ns per
+    # guest instruction its round fits the read deadline with room (at 2 ns three links left a
+    # stale tick now and then).
     set(_shift 1)
-    if(name STREQUAL "four_two_buses")
+    if(name STREQUAL "four_two_buses" OR name STREQUAL "three_mit")
       set(_shift 0)
     endif()
     sslbpinn_add_hil_test(tracking_${name}
