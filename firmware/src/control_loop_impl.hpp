@@ -74,7 +74,8 @@ class ControlLoopN final : public ControlLoop {
         controller_(std::make_unique<Ctl>(controller_config<N>(c.runtime.controller))),
         owned_trajectory_(o.trajectory != nullptr ? nullptr : own_trajectory(c, o.limp)),
         trajectory_(o.trajectory != nullptr ? o.trajectory : owned_trajectory_.get()),
-        approach_on_(approach_enabled(c)),
+        // On unless switched off (sslbpinn-sim switches it off for the paper's set-up: loop_config).
+        approach_on_(c.runtime.trajectory.approach.value_or(true)),
         limp_(o.limp),
         supervisor_(limits(c, o.limp)),
         period_ns_(std::llround(1e9 / c.loop.rate)),
@@ -342,9 +343,6 @@ class ControlLoopN final : public ControlLoop {
     hold.source = TrajectorySource::hold;
     return make_trajectory(hold, joint_limits(c), "configuration");
   }
-
-  // On unless switched off (sslbpinn-sim switches it off for the paper's set-up: loop_config).
-  static bool approach_enabled(const FwConfig& c) { return c.runtime.trajectory.approach.value_or(true); }
 
   // The first tick after an enable: the trajectory restarts from the measured pose and, with the
   // approach on, a quintic takes the set-point from there (at rest) to the trajectory's first

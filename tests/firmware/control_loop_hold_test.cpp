@@ -186,6 +186,25 @@ TEST(ControlLoopHold, AReenableStartsWithAnApproachFromTheMeasuredPose) {
   EXPECT_TRUE(v[999].stepped);
 }
 
+// Limp keeps the feedback checks: drives that go silent stop it as they stop a tracking run, and
+// not a tick of it commands torque.
+TEST(ControlLoopHold, LimpStopsOnStaleFeedbackAndNeverCommandsTorque) {
+  fw::FwConfig cfg = hold_config();
+  cfg.safety.on_safe_stop = fw::OnSafeStop::exit;
+  fw::LoopRequests rq;
+  VirtualClock clock;
+  ScriptedBackend b(cfg, clock, 300, 340, -1, rq);
+  const std::unique_ptr<fw::ControlLoop> loop = fw::make_control_loop(cfg, b, clock, fw::LoopOptions{.limp = true});
+  loop->set_weights(small_weights(loop->weight_counts()));
+  ASSERT_TRUE(loop->enable());
+  loop->run(rq);
+  EXPECT_EQ(loop->supervisor().reason(), fw::StopReason::stale_feedback);
+  ASSERT_EQ(b.disables.size(), 1U);
+  EXPECT_EQ(b.disables[0], 304);  // the fourth stale tick (303) stops, as without --limp
+  ASSERT_FALSE(b.writes.empty());
+  for (const auto& w : b.writes) EXPECT_EQ(w.tau0, 0.0) << "tick " << w.tick;
+}
+
 TEST(ControlLoopHold, AHoldWithoutReenableEndsWithTheDuration) {
   const fw::FwConfig cfg = hold_config();
   fw::LoopRequests rq;
