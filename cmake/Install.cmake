@@ -35,8 +35,10 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/sslbpinnConfig.cmake
 # Example configurations, the unit, the README.
 file(GLOB _sslbpinn_configs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/firmware/config/*.toml)
 install(FILES ${_sslbpinn_configs} DESTINATION ${CMAKE_INSTALL_DATADIR}/sslbpinn COMPONENT runtime)
-install(FILES ${PROJECT_SOURCE_DIR}/firmware/sim/plot_results.py
+install(FILES ${PROJECT_SOURCE_DIR}/firmware/sim/plot_results.py ${PROJECT_SOURCE_DIR}/studies/plot_study.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/sslbpinn COMPONENT runtime)
+file(GLOB _sslbpinn_studies CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/studies/*.toml)
+install(FILES ${_sslbpinn_studies} DESTINATION ${CMAKE_INSTALL_DATADIR}/sslbpinn/studies COMPONENT runtime)
 install(FILES ${PROJECT_SOURCE_DIR}/firmware/systemd/sslbpinn-fw.service
         DESTINATION ${SSLBPINN_SYSTEMD_UNITDIR} COMPONENT runtime)
 install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR} COMPONENT runtime)

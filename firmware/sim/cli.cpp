@@ -1,8 +1,6 @@
 // sslbpinn-sim's flags, the thread pool over the runs, and where each output goes.
 #include "cli.hpp"
 
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -25,12 +23,13 @@
 #include <CLI/CLI.hpp>
 
 #include "experiment.hpp"
-#include "sslbpinn/firmware/cli_checks.hpp"
+#include "plot_script.hpp"
 #include "report.hpp"
 #include "seeds.hpp"
+#include "study_file.hpp"
+#include "study_runner.hpp"
+#include "sslbpinn/firmware/cli_checks.hpp"
 #include "sslbpinn/firmware/output_file.hpp"
-
-extern char** environ;
 
 #ifndef SSLBPINN_PLOT_SCRIPT
 #define SSLBPINN_PLOT_SCRIPT "plot_results.py"
@@ -45,23 +44,6 @@ using firmware::ConfigError;
 struct BadInput : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
-
-// Runs a program with arguments (no shell); returns its exit status, or -1 if it could not start.
-int spawn_wait(const std::vector<std::string>& argv) {
-  std::vector<char*> cargv;
-  for (const std::string& a : argv) cargv.push_back(const_cast<char*>(a.c_str()));
-  cargv.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, cargv[0], nullptr, nullptr, cargv.data(), environ) != 0) return -1;
-  int status = 0;
-  if (waitpid(pid, &status, 0) < 0) return -1;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-std::string env_or(const char* name, const char* fallback) {
-  const char* v = std::getenv(name);
-  return (v != nullptr && *v != '\0') ? v : fallback;
-}
 
 // Checks and locks the file of every run (run_path) before the first run starts.
 void claim_run_outputs(const std::string& base, const char* flag, const char* extension,
@@ -85,6 +67,8 @@ void claim_run_outputs(const std::string& base, const char* flag, const char* ex
 }  // namespace
 
 int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  if (args.size() >= 2 && args[1] == "study") return run_study_cli(args, out, err);
+  if (args.size() >= 2 && args[1] == "merge") return run_merge_cli(args, out, err);
   CLI::App app{"sslbpinn-sim: the SS-LbPINN paper's two-link simulation (or a planar arm of 1 to 8 links: [plant] model = "
       "\"planar\", firmware/config/three-link.toml) and its metrics (docs/math.md, section 6).\n"
                "Runs SS-LbPINN and the baseline closed loop for each seed, prints the paper's table beside\n"
@@ -143,7 +127,10 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
       "rms_<name> is the RMS of column <name>. One run: exactly FILE; several: <stem>_<method>_seed<k><ext>;\n"
       "a directory (DIR/): DIR/<method>_seed<k>.csv (.toml). Outputs are checked and locked before the first\n"
       "run and replaced atomically (temporary file, fsync, rename); devices and FIFOs are refused.\n"
-      "Exit codes: 0 success, 1 a run or an output failed, 2 bad input.");
+      "Exit codes: 0 success, 1 a run or an output failed, 2 bad input.\n"
+      "Studies (sweeps over configuration keys, seeds and methods, with statistics; docs/studies.md):\n"
+      "  sslbpinn-sim study FILE.toml [--out DIR] [--shard I/N] [--jobs J] [--plots]   (--help for more)\n"
+      "  sslbpinn-sim merge FILE.toml [--out DIR] [--plots] [SHARD.csv ...]");
 
   std::vector<const char*> argv;
   for (const std::string& a : args) argv.push_back(a.c_str());
@@ -197,13 +184,7 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
       initial = firmware::read_weights(weights_in, firmware::weight_counts(cfg.plant.joints(), cfg.controller.gravity_net));
       firmware::check_within_projection(*initial, cfg.controller, weights_in);
     } else {
-      for (std::uint64_t seed : summary.seeds)
-        firmware::check_within_projection(
-            firmware::draw_initial_weights(seed, cfg.simulation.weight_init_bound, cfg.plant.joints(),
-                                           cfg.controller.gravity_net),
-            cfg.controller,
-            "weights drawn U(-b, b) with weights.init_bound = b = " +
-                firmware::format_double(cfg.simulation.weight_init_bound) + ", seed " + std::to_string(seed));
+      check_initial_weights(cfg, summary.seeds, source);
     }
 
     std::vector<std::pair<core::Method, std::uint64_t>> runs;
@@ -215,24 +196,14 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
       claims.push_back(firmware::OutputClaim::claim(summary_json, "--summary-json", "command line",
                                                     firmware::OutputKind::replaced));
     if (!plots_dir.empty()) {
-      python = env_or("SSLBPINN_PYTHON", "/usr/bin/python3");
-      script = env_or("SSLBPINN_PLOT_SCRIPT", SSLBPINN_PLOT_SCRIPT);
-      std::error_code ec;
-      // An installed binary finds the script beside its data: <prefix>/share/sslbpinn.
-      if (!fs::is_regular_file(script, ec)) {
-        const fs::path installed =
-            fs::read_symlink("/proc/self/exe", ec).parent_path().parent_path() / "share/sslbpinn/plot_results.py";
-        if (!ec && fs::is_regular_file(installed, ec)) script = installed;
+      try {
+        const PlotScript ps = find_plot_script(SSLBPINN_PLOT_SCRIPT, "SSLBPINN_PLOT_SCRIPT", "--plots");
+        python = ps.python;
+        script = ps.script;
+      } catch (const PlotError& e) {
+        throw BadInput(e.what());
       }
-      if (access(python.c_str(), X_OK) != 0)
-        throw BadInput("--plots: " + python.string() +
-                       " is missing or not executable; install python3 and python3-matplotlib "
-                       "(or set SSLBPINN_PYTHON)");
-      if (spawn_wait({python.string(), "-c", "import matplotlib, numpy"}) != 0)
-        throw BadInput("--plots: " + python.string() +
-                       " cannot import matplotlib and numpy; install python3-matplotlib (apt) or matplotlib (pip)");
-      if (!fs::is_regular_file(script, ec))
-        throw BadInput("--plots: plot script " + script.string() + " not found (set SSLBPINN_PLOT_SCRIPT)");
+      std::error_code ec;
       fs::create_directories(plots_dir, ec);
       if (ec || !fs::is_directory(plots_dir))
         throw BadInput("--plots " + plots_dir + ": cannot create the directory (" + ec.message() + ")");
