@@ -6,6 +6,8 @@ sslbpinn_add_test(process_lock_test SOURCES process_lock_test.cpp LIBS sslbpinn_
 sslbpinn_add_test(sim_metrics_test SOURCES sim_metrics_test.cpp LIBS sslbpinn_simapp)
 sslbpinn_add_test(sim_experiment_test SOURCES sim_experiment_test.cpp LIBS sslbpinn_simapp)
 sslbpinn_add_test(sim_cli_test SOURCES sim_cli_test.cpp LIBS sslbpinn_simapp LABELS unit threads)  # the runs' thread pool
+sslbpinn_add_test(study_statistics_test SOURCES study_statistics_test.cpp LIBS sslbpinn_simapp)
+sslbpinn_add_test(study_test SOURCES study_test.cpp LIBS sslbpinn_simapp LABELS unit threads)
 target_compile_definitions(sim_cli_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 target_compile_definitions(controller_toml_test PRIVATE
   SSLBPINN_PAPER_TOML="${PROJECT_SOURCE_DIR}/firmware/config/paper.toml")
@@ -16,6 +18,9 @@ target_compile_definitions(fw_config_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJ
 # The programs run as processes: native builds only (a cross build's test under qemu-user cannot
 # exec a target binary without binfmt_misc).
 if(NOT CMAKE_CROSSCOMPILING)
+  sslbpinn_add_test(study_process_test SOURCES study_process_test.cpp)
+  add_dependencies(study_process_test sslbpinn-sim)
+  target_compile_definitions(study_process_test PRIVATE SSLBPINN_SIM_BIN="$<TARGET_FILE:sslbpinn-sim>")
   sslbpinn_add_test(program_usage_test SOURCES program_usage_test.cpp LIBS sslbpinn_config)
   add_dependencies(program_usage_test sslbpinn-fw sslbpinn-plant)
   target_compile_definitions(program_usage_test PRIVATE SSLBPINN_FW_BIN="$<TARGET_FILE:sslbpinn-fw>"
