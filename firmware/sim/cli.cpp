@@ -74,7 +74,7 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
                "Runs SS-LbPINN and the baseline closed loop for each seed, prints the paper's table beside\n"
                "ours (mean +- sd over seeds) and writes the optional outputs.",
                "sslbpinn-sim"};
-  std::string method = "both", seeds_text = "10", config_file, weights_in, weights_out, csv, summary_json,
+  std::string method = "both", seeds_text = "100", config_file, weights_in, weights_out, csv, summary_json,
               preset = "model", plots_dir;
   double duration = 0, rate = 0, snr_db = 0;
   unsigned jobs = std::max(1u, std::thread::hardware_concurrency());

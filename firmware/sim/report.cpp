@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "seeds.hpp"
+#include "statistics.hpp"
 #include "sslbpinn/firmware/output_file.hpp"
 #include "sslbpinn/firmware/tick_csv.hpp"
 
@@ -62,14 +63,17 @@ std::vector<double> column_of(const std::vector<const RunResult*>& runs, F f) {
   return v;
 }
 
-// Per-seed improvement for seeds present in both methods.
-std::vector<double> paired_improvements(const Summary& s, Rms r) {
-  std::vector<double> v;
+// The two methods compared over the seeds both ran (statistics.hpp).
+PairedComparison paired(const Summary& s, Rms r) {
+  std::vector<double> b, a;
   const auto ss = runs_of(s, core::Method::sslbpinn), bl = runs_of(s, core::Method::baseline);
-  for (const RunResult* a : ss)
-    for (const RunResult* b : bl)
-      if (a->seed == b->seed) v.push_back(improvement_percent(b->metrics[r], a->metrics[r]));
-  return v;
+  for (const RunResult* x : ss)
+    for (const RunResult* y : bl)
+      if (x->seed == y->seed) {
+        a.push_back(x->metrics[r]);
+        b.push_back(y->metrics[r]);
+      }
+  return compare_paired(b, a);
 }
 
 json number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
@@ -217,6 +221,13 @@ std::string mean_sd(const Stats& st) {
   return out;
 }
 
+std::string p_value(double p) {
+  if (!std::isfinite(p)) return "-";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, p < 1e-3 ? "%.1e" : "%.3f", p);
+  return buf;
+}
+
 std::string pad(const std::string& s, std::size_t w) { return s.size() >= w ? s + " " : s + std::string(w - s.size(), ' '); }
 
 }  // namespace
@@ -288,7 +299,10 @@ void write_summary_json(const std::filesystem::path& file, const Summary& s) {
       {"rms_ftilde_avg", "f~ with qdd averaged over the trailing qdd_average_window"},
       {"rms_ftilde_des", "f~ with the desired qdd_d"},
       {"rms_Etilde", "the baseline integrates Ehat without feeding it back (shadow_prediction_error)"},
-      {"improvement_percent", "(baseline - sslbpinn) / baseline * 100 of the across-seed means"}};
+      {"improvement_percent", "(baseline - sslbpinn) / baseline * 100 of the across-seed means"},
+      {"improvement_percent_per_seed", "the same per seed: mean, sd and the 95 % t interval of the mean"},
+      {"paired_seeds", "seeds in which sslbpinn is better (smaller) or worse; two-sided p of the Wilcoxon "
+                       "signed-rank test on the differences and of the sign test"}};
   std::map<core::Method, json> means;
   for (core::Method m : s.methods) {
     const auto runs = runs_of(s, m);
@@ -304,19 +318,27 @@ void write_summary_json(const std::filesystem::path& file, const Summary& s) {
     means[m] = mean;
   }
   if (means.size() == 2) {
-    json imp, per_seed_mean, per_seed_sd;
+    json imp, per_seed_mean, per_seed_sd, ci_low, ci_high, better, worse, wilcoxon, sign;
     for (std::size_t i = 0; i < kRmsCount; ++i) {
       const std::string key = "rms_" + std::string(kRmsInfo[i].name);
       const json& b = means[core::Method::baseline][key];
       const json& a = means[core::Method::sslbpinn][key];
       imp[key] = (b.is_number() && a.is_number()) ? number(improvement_percent(b.get<double>(), a.get<double>()))
                                                   : json(nullptr);
-      const Stats st = stats(paired_improvements(s, static_cast<Rms>(i)));
-      per_seed_mean[key] = number(st.mean);
-      per_seed_sd[key] = number(st.sd);
+      const PairedComparison c = paired(s, static_cast<Rms>(i));
+      per_seed_mean[key] = number(c.improvement.mean);
+      per_seed_sd[key] = number(c.improvement.sd);
+      ci_low[key] = number(c.improvement.low);
+      ci_high[key] = number(c.improvement.high);
+      better[key] = c.better;
+      worse[key] = c.worse;
+      wilcoxon[key] = number(c.wilcoxon_p);
+      sign[key] = number(c.sign_p);
     }
     j["improvement_percent"] = imp;
-    j["improvement_percent_per_seed"] = {{"mean", per_seed_mean}, {"sd", per_seed_sd}};
+    j["improvement_percent_per_seed"] = {{"mean", per_seed_mean}, {"sd", per_seed_sd}, {"ci95_low", ci_low},
+                                         {"ci95_high", ci_high}};
+    j["paired_seeds"] = {{"better", better}, {"worse", worse}, {"wilcoxon_p", wilcoxon}, {"sign_p", sign}};
   }
   json paper;
   for (std::size_t i = 0; i < kRmsCount; ++i) {
@@ -352,13 +374,15 @@ void print_table(std::ostream& out, const Summary& s) {
         << " s at most) is left out of the metrics\n";
   }
   out << "RMS over the run of " << (pe ? "all entries (per entry)" : "the norm") << "; ours: mean +- sd over seeds; "
-      << "impr. = (baseline - SS-LbPINN) / baseline in %\n\n";
+      << "impr. = (baseline - SS-LbPINN) / baseline in %,\nof the means and per seed (mean and 95 % t interval); "
+      << "better: seeds in which SS-LbPINN is lower; p (W): Wilcoxon signed-rank, two-sided\n\n";
 
   const std::size_t w0 = 23, w1 = 10, w2 = 10, w3 = 21;
   out << pad("", w0) << pad("", w1) << pad("paper (1 draw)", 3 * w2) << "  ours\n";
   out << pad("metric", w0) << pad("unit", w1) << pad("baseline", w2) << pad("SS-LbPINN", w2) << pad("impr.%", w2)
-      << "  " << pad("baseline", w3) << pad("SS-LbPINN", w3) << pad("impr.%", 8) << "impr.% per seed\n";
-  out << std::string(w0 + w1 + 3 * w2 + 2 + 2 * w3 + 8 + 16, '-') << '\n';
+      << "  " << pad("baseline", w3) << pad("SS-LbPINN", w3) << pad("impr.%", 8) << pad("per seed [95% CI]", 22)
+      << pad("better", 8) << "p (W)\n";
+  out << std::string(w0 + w1 + 3 * w2 + 2 + 2 * w3 + 8 + 22 + 8 + 6, '-') << '\n';
   const Rms order[] = {Rms::ftilde, Rms::ftilde_avg, Rms::ftilde_des, Rms::M, Rms::C, Rms::F,
                        Rms::Etilde, Rms::e, Rms::tau, Rms::skew};
   for (Rms r : order) {
@@ -372,8 +396,10 @@ void print_table(std::ostream& out, const Summary& s) {
     line += "  " + pad(bl.empty() ? "-" : mean_sd(b), w3) + pad(ss.empty() ? "-" : mean_sd(a), w3);
     if (both) {
       line += pad(fmt(2, improvement_percent(b.mean, a.mean), true), 8);
-      const Stats st = stats(paired_improvements(s, r));
-      line += fmt(2, st.mean, true) + (st.n >= 2 ? " +- " + fmt(2, st.sd, true) : std::string());
+      const PairedComparison c = paired(s, r);
+      std::string per_seed = fmt(2, c.improvement.mean, true);
+      if (c.n >= 2) per_seed += " [" + fmt(2, c.improvement.low, true) + ", " + fmt(2, c.improvement.high, true) + "]";
+      line += pad(per_seed, 22) + pad(std::to_string(c.better) + "/" + std::to_string(c.n), 8) + p_value(c.wilcoxon_p);
     }
     out << line << '\n';
   }

@@ -72,14 +72,20 @@ struct Reader {
   }
 };
 
-// The TOML text that sets a dotted key to a value: [simulation] rate = 500.
-std::string toml_setting(const std::string& key, const toml::node& value) {
+// The TOML text that sets dotted keys to values: [simulation] rate = 500.
+std::string toml_setting(const std::vector<std::string>& keys, const std::vector<const toml::node*>& values) {
   toml::table root;
-  toml::table* t = &root;
-  std::size_t start = 0;
-  for (std::size_t dot; (dot = key.find('.', start)) != std::string::npos; start = dot + 1)
-    t = t->emplace<toml::table>(key.substr(start, dot - start)).first->second.as_table();
-  t->insert_or_assign(key.substr(start), value);
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    const std::string& key = keys[i];
+    toml::table* t = &root;
+    std::size_t start = 0;
+    for (std::size_t dot; (dot = key.find('.', start)) != std::string::npos; start = dot + 1) {
+      toml::node* next = t->emplace<toml::table>(key.substr(start, dot - start)).first->second.as_table();
+      if (next == nullptr) break;  // a key set as a value and as a table: the configuration refuses it
+      t = next->as_table();
+    }
+    t->insert_or_assign(key.substr(start), *values[i]);
+  }
   std::ostringstream os;
   os << root;
   return os.str() + '\n';
@@ -146,13 +152,15 @@ StudyAxis read_axis(const Reader& rd, const toml::table& t, std::size_t number) 
         rd.fail("axis " + a.name + ": value", label, "\"model\" or \"paper-levels\"");
       text = "preset = \"" + label + "\"\n";
     } else if (a.keys.size() == 1) {
-      text = toml_setting(a.keys[0], v);
+      text = toml_setting(a.keys, {&v});
     } else {
       const toml::array* tuple = v.as_array();
       if (tuple == nullptr || tuple->size() != a.keys.size())
         rd.fail("axis " + a.name + ": value", label,
                 "a list of " + std::to_string(a.keys.size()) + " values, one per key of keys");
-      for (std::size_t i = 0; i < a.keys.size(); ++i) text += toml_setting(a.keys[i], *tuple->get(i));
+      std::vector<const toml::node*> parts;
+      for (const toml::node& e : *tuple) parts.push_back(&e);
+      text = toml_setting(a.keys, parts);
     }
     if (!seen.insert(label).second) rd.fail("axis " + a.name + ": value", label, "each value once");
     a.labels.push_back(label);

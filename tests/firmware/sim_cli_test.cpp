@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <sstream>
@@ -126,6 +127,38 @@ TEST(SimCli, SeveralRunsWriteOneFilePerRunAndASummary) {
   EXPECT_NE(r.out.find("paper (1 draw)"), std::string::npos);
   EXPECT_NE(r.out.find("|C - Phi_C|_F"), std::string::npos);
   EXPECT_NE(r.err.find("[4/4]"), std::string::npos);  // progress
+}
+
+TEST(SimCli, TheSummaryComparesThePairedSeeds) {
+  TempDir dir;
+  const Cli r = cli({"--seeds", "0-4", "--duration", "0.3", "--quiet", "--summary-json", (dir / "s.json").string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(read_all(dir / "s.json"));
+  for (const char* k : {"rms_C", "rms_F", "rms_M", "rms_e"}) {
+    // Recomputed from the runs: per-seed improvements, their mean and t interval, better and worse.
+    std::vector<double> imp;
+    int better = 0, worse = 0;
+    for (std::size_t i = 0; i < 5; ++i) {
+      const double b = j["baseline"]["runs"][i][k].get<double>(), a = j["sslbpinn"]["runs"][i][k].get<double>();
+      imp.push_back((b - a) / b * 100.0);
+      better += a < b;
+      worse += a > b;
+    }
+    double mean = 0, ss = 0;
+    for (double v : imp) mean += v / 5;
+    for (double v : imp) ss += (v - mean) * (v - mean);
+    const double half = 2.776445 * std::sqrt(ss / 4) / std::sqrt(5.0);  // t(0.975, 4)
+    const auto& per_seed = j["improvement_percent_per_seed"];
+    EXPECT_NEAR(per_seed["mean"][k].get<double>(), mean, 1e-9) << k;
+    EXPECT_NEAR(per_seed["ci95_low"][k].get<double>(), mean - half, 1e-5) << k;
+    EXPECT_NEAR(per_seed["ci95_high"][k].get<double>(), mean + half, 1e-5) << k;
+    EXPECT_EQ(j["paired_seeds"]["better"][k].get<int>(), better) << k;
+    EXPECT_EQ(j["paired_seeds"]["worse"][k].get<int>(), worse) << k;
+    EXPECT_TRUE(j["paired_seeds"]["wilcoxon_p"][k].is_number()) << k;
+    EXPECT_TRUE(j["paired_seeds"]["sign_p"][k].is_number()) << k;
+  }
+  EXPECT_NE(r.out.find("per seed [95% CI]"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("/5 "), std::string::npos) << r.out;  // the better column
 }
 
 TEST(SimCli, PresetRemovesCoulombFrictionAndPrintsPerEntry) {

@@ -110,6 +110,44 @@ TEST(Study, BadStudyFilesAreRefusedBeforeAnyRunNamingTheAxisAndTheValue) {
   expect_refused(dir, "[[axis]\n", {"line 1"});
 }
 
+TEST(Study, AxesSetTheirKeysOnTopOfTheBaseInTheGridsOrder) {
+  TempDir dir;
+  dir.write("base.toml", "[gains]\nk1 = 12.0\nalpha = 2.0\n");
+  const fs::path study = dir.write("s.toml",
+                                   "base = \"base.toml\"\nseeds = \"4,7\"\n[config.gains]\nk3 = 0.25\n"
+                                   "[[axis]]\nname = \"k\"\nkeys = [\"gains.k1\", \"gains.k2\", \"simulation.rate\"]\n"
+                                   "values = [[10, 1.5, 500], [20, 2.5, 2000]]\nx = [1, 2]\n"
+                                   "[[axis]]\nkey = \"preset\"\nvalues = [\"model\", \"paper-levels\"]\n");
+  const Study s = load_study(study);
+  ASSERT_EQ(s.points.size(), 4U);
+  EXPECT_EQ(s.seeds, (std::vector<std::uint64_t>{4, 7}));
+  EXPECT_EQ(s.describe(s.points[1]), "k = [10, 1.5, 500], preset = paper-levels");
+  const auto& p1 = s.points[1].config;  // the first k, paper-levels: the last axis varies fastest
+  EXPECT_EQ(p1.controller.gains.k1, 10.0);
+  EXPECT_EQ(p1.controller.gains.k2, 1.5);
+  EXPECT_EQ(p1.simulation.rate, 500.0);
+  EXPECT_EQ(p1.controller.gains.alpha, 2.0);  // the base
+  EXPECT_EQ(p1.controller.gains.k3, 0.25);    // [config]
+  EXPECT_EQ(p1.plant.two_link.fs1, 0.0);
+  const auto& p2 = s.points[2].config;
+  EXPECT_EQ(p2.controller.gains.k1, 20.0);
+  EXPECT_EQ(p2.simulation.rate, 2000.0);
+  EXPECT_EQ(p2.plant.two_link.fs1, 8.45);
+  EXPECT_EQ(s.axes[0].x, (std::vector<double>{1, 2}));
+  EXPECT_EQ(s.axes[1].x, (std::vector<double>{0, 1}));
+  // Every point has its own id; the runs are point, seed, method in order; shards split them.
+  EXPECT_NE(s.points[0].id, s.points[1].id);
+  const auto runs = study_runs(s);
+  ASSERT_EQ(runs.size(), 16U);
+  EXPECT_EQ(runs[3].point, 0U);
+  EXPECT_EQ(runs[3].seed, 7U);
+  EXPECT_EQ(runs[3].method, core::Method::baseline);
+  const auto a = shard_runs(s, 1, 3), b = shard_runs(s, 2, 3), c = shard_runs(s, 3, 3);
+  EXPECT_EQ(a.size() + b.size() + c.size(), 16U);
+  EXPECT_EQ(b[0], runs[1]);
+  EXPECT_EQ(c[1], runs[5]);
+}
+
 TEST(Study, RowsAreTheSimulationsOwnRunsAndTheStatisticsComeFromThem) {
   TempDir dir;
   const fs::path study = dir.write("small.toml", kSmallStudy);
