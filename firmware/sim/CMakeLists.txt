@@ -5,6 +5,8 @@ add_library(sslbpinn_simapp STATIC
   cli.cpp experiment.cpp report.cpp seeds.cpp plot_script.cpp
   statistics.cpp study_file.cpp study_results.cpp study_report.cpp study_runner.cpp)
 target_include_directories(sslbpinn_simapp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# The configuration's table reader (toml_reader.hpp): a study applies its values as tables.
+target_include_directories(sslbpinn_simapp PRIVATE ${PROJECT_SOURCE_DIR}/firmware/src)
 target_link_libraries(sslbpinn_simapp
   PUBLIC sslbpinn_fw sslbpinn_config sslbpinn_core sslbpinn_sim_hal
   PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus Boost::headers Threads::Threads)

@@ -181,7 +181,8 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
     if (method == "baseline" || method == "both") summary.methods.push_back(core::Method::baseline);
     // The initial weights, read or drawn, must lie inside the projection's ball.
     if (!weights_in.empty()) {
-      initial = firmware::read_weights(weights_in, firmware::weight_counts(cfg.plant.joints(), cfg.controller.gravity_net));
+      initial = firmware::read_weights(weights_in, firmware::weight_counts(cfg.plant.joints(), cfg.controller.gravity_net,
+                                                                                   cfg.controller.network));
       firmware::check_within_projection(*initial, cfg.controller, weights_in);
     } else {
       check_initial_weights(cfg, summary.seeds, source);

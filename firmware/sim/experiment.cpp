@@ -115,7 +115,7 @@ RunResult run_experiment(const firmware::RuntimeConfig& config, const RunRequest
       firmware::make_control_loop(fc, *arm, clock, firmware::LoopOptions{.sink = &sink});
   loop->set_weights(request.initial ? *request.initial
                                     : firmware::draw_initial_weights(request.seed, config.simulation.weight_init_bound,
-                                                                     joints, gravity_net));
+                                                                     joints, gravity_net, config.controller.network));
   firmware::LoopRequests requests;
   if (loop->enable()) loop->run(requests);
   loop->finish_safe_stop();

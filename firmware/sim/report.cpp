@@ -168,6 +168,9 @@ json settings_json(const Summary& s) {
                   {"prediction_error_feedback", cc.prediction_error_feedback},
                   {"monitor_loop_gain", cc.monitor_loop_gain},
                   {"sigma_modification", cc.sigma_modification}};
+  j["network"] = {{"bias", firmware::to_string(cc.network.bias)},
+                  {"width", cc.network.width},
+                  {"hidden_layers", firmware::kNetworkHiddenLayers}};
   if (c.plant.kind == sim::ArmModelKind::two_link) {
     const sim::TwoLinkParameters& p = c.plant.two_link;
     j["plant"] = {{"p1", p.p1},   {"p2", p.p2},   {"p3", p.p3}, {"fd1", p.fd1}, {"fd2", p.fd2},
@@ -364,7 +367,12 @@ void print_table(std::ostream& out, const Summary& s) {
       << so.duration << " s at " << so.rate << " Hz, RK4 x" << so.plant_substeps << ", "
       << (so.noise ? fmt(6, so.snr_db) + " dB SNR noise" : std::string("no noise")) << ", plant "
       << (s.preset == "paper-levels" ? "without Coulomb friction (paper-levels)" : "as stated (model)")
-      << (s.weights_in.empty() ? "" : ", initial weights from " + s.weights_in) << "\n";
+      << (s.weights_in.empty() ? "" : ", initial weights from " + s.weights_in)
+      << (s.config.controller.network == firmware::NetworkShape{}
+              ? std::string()
+              : ", networks of width " + std::to_string(s.config.controller.network.width) + " (bias " +
+                    std::string(firmware::to_string(s.config.controller.network.bias)) + ")")
+      << "\n";
   const firmware::TrajectoryConfig& tr = s.config.trajectory;
   if (tr.source != firmware::TrajectorySource::paper || tr.approach.value_or(false)) {
     long approach_ticks = 0;
@@ -375,14 +383,15 @@ void print_table(std::ostream& out, const Summary& s) {
   }
   out << "RMS over the run of " << (pe ? "all entries (per entry)" : "the norm") << "; ours: mean +- sd over seeds; "
       << "impr. = (baseline - SS-LbPINN) / baseline in %,\nof the means and per seed (mean and 95 % t interval); "
-      << "better: seeds in which SS-LbPINN is lower; p (W): Wilcoxon signed-rank, two-sided\n\n";
+      << "better: seeds in which SS-LbPINN is lower;\np: two-sided, Wilcoxon signed-rank (W) and sign test "
+         "on the paired seeds\n\n";
 
   const std::size_t w0 = 23, w1 = 10, w2 = 10, w3 = 21;
   out << pad("", w0) << pad("", w1) << pad("paper (1 draw)", 3 * w2) << "  ours\n";
   out << pad("metric", w0) << pad("unit", w1) << pad("baseline", w2) << pad("SS-LbPINN", w2) << pad("impr.%", w2)
       << "  " << pad("baseline", w3) << pad("SS-LbPINN", w3) << pad("impr.%", 8) << pad("per seed [95% CI]", 22)
-      << pad("better", 8) << "p (W)\n";
-  out << std::string(w0 + w1 + 3 * w2 + 2 + 2 * w3 + 8 + 22 + 8 + 6, '-') << '\n';
+      << pad("better", 8) << pad("p (W)", 8) << "p (sign)\n";
+  out << std::string(w0 + w1 + 3 * w2 + 2 + 2 * w3 + 8 + 23 + 9 + 9 + 8, '-') << '\n';
   const Rms order[] = {Rms::ftilde, Rms::ftilde_avg, Rms::ftilde_des, Rms::M, Rms::C, Rms::F,
                        Rms::Etilde, Rms::e, Rms::tau, Rms::skew};
   for (Rms r : order) {
@@ -399,7 +408,8 @@ void print_table(std::ostream& out, const Summary& s) {
       const PairedComparison c = paired(s, r);
       std::string per_seed = fmt(2, c.improvement.mean, true);
       if (c.n >= 2) per_seed += " [" + fmt(2, c.improvement.low, true) + ", " + fmt(2, c.improvement.high, true) + "]";
-      line += pad(per_seed, 22) + pad(std::to_string(c.better) + "/" + std::to_string(c.n), 8) + p_value(c.wilcoxon_p);
+      line += pad(per_seed, 22) + pad(std::to_string(c.better) + "/" + std::to_string(c.n), 8) +
+              pad(p_value(c.wilcoxon_p), 8) + p_value(c.sign_p);
     }
     out << line << '\n';
   }

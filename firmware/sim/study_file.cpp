@@ -12,6 +12,7 @@
 
 #include "experiment.hpp"
 #include "seeds.hpp"
+#include "toml_reader.hpp"
 #include "sslbpinn/firmware/weights_file.hpp"
 
 namespace sslbpinn::simapp {
@@ -33,9 +34,20 @@ std::string label_of(const toml::node& n) {
     for (const toml::node& e : *a) out += (out.size() > 1 ? ", " : "") + label_of(e);
     return out + "]";
   }
+  if (const auto* t = n.as_table()) {
+    std::string out = "{";
+    for (const auto& [k, v] : *t) out += (out.size() > 1 ? ", " : "") + std::string(k.str()) + " = " + label_of(v);
+    return out + "}";
+  }
   std::ostringstream os;
   n.visit([&os](const auto& v) { os << v; });
   return os.str();
+}
+
+// The configuration's own reader on a table (firmware/src/toml_reader.hpp), not a text printed from
+// it: toml++ 3.3's printer is undefined for some floats in arrays (fw_config.cpp says which).
+firmware::RuntimeConfig apply(const toml::table& t, const std::string& where, const firmware::RuntimeConfig& base) {
+  return firmware::detail::read_config_tables(t, where, base);
 }
 
 std::optional<double> number_of(const toml::node& n) {
@@ -72,23 +84,23 @@ struct Reader {
   }
 };
 
-// The TOML text that sets dotted keys to values: [simulation] rate = 500.
-std::string toml_setting(const std::vector<std::string>& keys, const std::vector<const toml::node*>& values) {
+// The table that sets dotted keys to values ({simulation = {rate = 500}}) and its text for the id.
+toml::table setting(const std::vector<std::string>& keys, const std::vector<const toml::node*>& values,
+                    std::string& text) {
   toml::table root;
   for (std::size_t i = 0; i < keys.size(); ++i) {
     const std::string& key = keys[i];
     toml::table* t = &root;
     std::size_t start = 0;
     for (std::size_t dot; (dot = key.find('.', start)) != std::string::npos; start = dot + 1) {
-      toml::node* next = t->emplace<toml::table>(key.substr(start, dot - start)).first->second.as_table();
-      if (next == nullptr) break;  // a key set as a value and as a table: the configuration refuses it
-      t = next->as_table();
+      toml::node& next = t->emplace<toml::table>(key.substr(start, dot - start)).first->second;
+      if (!next.is_table()) break;  // a key set as a value and as a table: the configuration refuses it
+      t = next.as_table();
     }
     t->insert_or_assign(key.substr(start), *values[i]);
+    text += key + " = " + label_of(*values[i]) + '\n';
   }
-  std::ostringstream os;
-  os << root;
-  return os.str() + '\n';
+  return root;
 }
 
 bool valid_key(const std::string& key) {
@@ -110,7 +122,13 @@ firmware::RuntimeConfig apply_preset(firmware::RuntimeConfig cfg, const std::str
   return cfg;
 }
 
-StudyAxis read_axis(const Reader& rd, const toml::table& t, std::size_t number) {
+// An axis and, per value, the table its value sets (empty for the preset).
+struct AxisTables {
+  StudyAxis axis;
+  std::vector<toml::table> tables;
+};
+
+AxisTables read_axis(const Reader& rd, const toml::table& t, std::size_t number) {
   const std::string where = "axis[" + std::to_string(number) + "].";
   rd.only_keys(t, where, {"key", "keys", "values", "name", "x"});
   StudyAxis a;
@@ -145,14 +163,16 @@ StudyAxis read_axis(const Reader& rd, const toml::table& t, std::size_t number) 
   if (vals == nullptr) rd.fail(where + "values", values ? label_of(*values) : "(missing)", "a list of the axis's values");
   if (vals->empty()) rd.fail("axis " + a.name + ": values", "[]", "at least one value (an empty axis has no runs)");
   std::set<std::string> seen;
+  std::vector<toml::table> tables;
   for (const toml::node& v : *vals) {
     std::string label = label_of(v), text;
     if (a.keys.size() == 1 && a.keys[0] == kPresetKey) {
       if (!v.is_string() || (v.as_string()->get() != "model" && v.as_string()->get() != "paper-levels"))
         rd.fail("axis " + a.name + ": value", label, "\"model\" or \"paper-levels\"");
-      text = "preset = \"" + label + "\"\n";
+      text = "preset = " + label + "\n";
+      tables.emplace_back();
     } else if (a.keys.size() == 1) {
-      text = toml_setting(a.keys, {&v});
+      tables.push_back(setting(a.keys, {&v}, text));
     } else {
       const toml::array* tuple = v.as_array();
       if (tuple == nullptr || tuple->size() != a.keys.size())
@@ -160,11 +180,11 @@ StudyAxis read_axis(const Reader& rd, const toml::table& t, std::size_t number) 
                 "a list of " + std::to_string(a.keys.size()) + " values, one per key of keys");
       std::vector<const toml::node*> parts;
       for (const toml::node& e : *tuple) parts.push_back(&e);
-      text = toml_setting(a.keys, parts);
+      tables.push_back(setting(a.keys, parts, text));
     }
     if (!seen.insert(label).second) rd.fail("axis " + a.name + ": value", label, "each value once");
     a.labels.push_back(label);
-    a.tomls.push_back(text);
+    a.texts.push_back(text);
     const std::optional<double> x = a.keys.size() == 1 ? number_of(v) : std::nullopt;
     a.x.push_back(x ? *x : static_cast<double>(a.x.size()));
   }
@@ -178,7 +198,7 @@ StudyAxis read_axis(const Reader& rd, const toml::table& t, std::size_t number) 
       a.x[i] = *x;
     }
   }
-  return a;
+  return {std::move(a), std::move(tables)};
 }
 
 }  // namespace
@@ -195,7 +215,7 @@ void check_initial_weights(const firmware::RuntimeConfig& config, const std::vec
   for (std::uint64_t seed : seeds)
     firmware::check_within_projection(
         firmware::draw_initial_weights(seed, config.simulation.weight_init_bound, config.plant.joints(),
-                                       config.controller.gravity_net),
+                                       config.controller.gravity_net, config.controller.network),
         config.controller,
         source + ": weights drawn U(-b, b) with weights.init_bound = b = " +
             firmware::format_double(config.simulation.weight_init_bound) + ", seed " + std::to_string(seed));
@@ -246,10 +266,8 @@ Study load_study(const fs::path& file) {
     id_text += '\x1f';
     if (const toml::node* n = doc.get("config")) {
       if (!n->is_table()) rd.fail("config", label_of(*n), "a table of configuration keys ([config.simulation] ...)");
-      std::ostringstream os;
-      os << *n->as_table();
-      base = firmware::read_config(os.str(), name + " [config]", base);
-      id_text += os.str();
+      base = apply(*n->as_table(), name + " [config]", base);
+      id_text += label_of(*n);
     }
   } catch (const ConfigError& e) {
     throw StudyError(e.what());
@@ -289,27 +307,30 @@ Study load_study(const fs::path& file) {
     s.methods = {core::Method::sslbpinn, core::Method::baseline};
   }
 
+  std::vector<std::vector<toml::table>> axis_tables;
   if (const toml::node* n = doc.get("axis")) {
     const toml::array* arr = n->as_array();
     if (arr == nullptr || !arr->is_array_of_tables()) rd.fail("axis", label_of(*n), "[[axis]] tables");
     std::map<std::string, std::string> key_owner;
     for (std::size_t i = 0; i < arr->size(); ++i) {
-      StudyAxis a = read_axis(rd, *arr->get(i)->as_table(), i + 1);
+      AxisTables at = read_axis(rd, *arr->get(i)->as_table(), i + 1);
+      StudyAxis& a = at.axis;
       for (const std::string& k : a.keys)
         if (const auto [it, fresh] = key_owner.emplace(k, a.name); !fresh)
           rd.fail("axis " + a.name + ": key", '"' + k + '"', "each key on one axis only (axis " + it->second + " has it)");
       for (const StudyAxis& b : s.axes)
         if (b.name == a.name) rd.fail("axis " + a.name + ": name", '"' + a.name + '"', "a name of its own");
       // Each value on its own, on the base: unknown keys, wrong types and integer ranges are named here.
-      for (std::size_t v = 0; v < a.tomls.size(); ++v) {
+      for (std::size_t v = 0; v < at.tables.size(); ++v) {
         const std::string where = name + ": axis " + a.name + " = " + a.labels[v];
         try {
-          if (a.keys[0] != kPresetKey) (void)firmware::read_config(a.tomls[v], where, base);
+          if (a.keys[0] != kPresetKey) (void)apply(at.tables[v], where, base);
         } catch (const ConfigError& e) {
           throw StudyError(e.what());
         }
       }
-      s.axes.push_back(std::move(a));
+      s.axes.push_back(std::move(at.axis));
+      axis_tables.push_back(std::move(at.tables));
     }
   }
 
@@ -332,9 +353,8 @@ Study load_study(const fs::path& file) {
       for (std::size_t a = 0; a < s.axes.size(); ++a) {
         const StudyAxis& ax = s.axes[a];
         const std::size_t v = odometer[a];
-        text += '\x1f' + ax.tomls[v];
-        cfg = ax.keys[0] == kPresetKey ? apply_preset(cfg, ax.labels[v], where)
-                                       : firmware::read_config(ax.tomls[v], where, cfg);
+        text += '\x1f' + ax.texts[v];
+        cfg = ax.keys[0] == kPresetKey ? apply_preset(cfg, ax.labels[v], where) : apply(axis_tables[a][v], where, cfg);
       }
       firmware::validate(cfg, where);
       check_trajectory(cfg, where);

@@ -25,7 +25,7 @@ struct StudyAxis {
   std::string name;                 // column name: `name`, or the key(s) joined by "+"
   std::vector<std::string> keys;    // "simulation.rate", or the pseudo-key "preset"
   std::vector<std::string> labels;  // one per value, as written in the file
-  std::vector<std::string> tomls;   // one per value: the TOML text that sets the keys
+  std::vector<std::string> texts;   // one per value: "key = value" lines, the text its points' ids hash
   std::vector<double> x;            // one per value: its position on a plot
 };
 

@@ -28,7 +28,7 @@ std::string or_none(const std::string& path) { return path.empty() ? "none" : pa
 }  // namespace
 
 WeightCounts weight_counts(const FwConfig& c) {
-  return weight_counts(static_cast<int>(c.joints.size()), c.runtime.controller.gravity_net);
+  return weight_counts(static_cast<int>(c.joints.size()), c.runtime.controller.gravity_net, c.runtime.controller.network);
 }
 
 std::string format_plan(const FwConfig& c, const std::string& source) {
@@ -44,9 +44,11 @@ std::string format_plan(const FwConfig& c, const std::string& source) {
 
   const ControllerSettings& cc = c.runtime.controller;
   const WeightCounts n = weight_counts(c);
-  p += printf_text("controller: %s, %zu joints; weights M %zu, C %zu, F %zu, G %s\n",
+  p += printf_text("controller: %s, %zu joints; weights M %zu, C %zu, F %zu, G %s; networks of %d hidden layers of "
+                   "width %d, bias node %s\n",
                    cc.method == core::Method::sslbpinn ? "sslbpinn" : "baseline", c.joints.size(), n.M, n.C, n.F,
-                   n.G > 0 ? std::to_string(n.G).c_str() : "off (options.gravity_net = false)");
+                   n.G > 0 ? std::to_string(n.G).c_str() : "off (options.gravity_net = false)", kNetworkHiddenLayers,
+                   cc.network.width, std::string(to_string(cc.network.bias)).c_str());
   const std::string initial = c.weights.initial.empty()
                                   ? printf_text("U(-%s, %s) seed %llu", format_double(c.weights.init_bound).c_str(),
                                                 format_double(c.weights.init_bound).c_str(),

@@ -1,5 +1,6 @@
-// ControlLoopN<N>: the loop of control_loop.hpp for N joints. Included by the per-N translation
-// units only (control_loop_n.cpp.in), so each N compiles once and in parallel.
+// ControlLoopN<N, Bias, Width>: the loop of control_loop.hpp for N joints and networks of that shape.
+// Included by the generated translation units only (control_loop_n.cpp.in for the paper's shape and
+// each N, control_loop_shape.cpp.in for the other shapes), so each compiles once and in parallel.
 #pragma once
 
 #include <algorithm>
@@ -19,10 +20,9 @@ namespace sslbpinn::firmware {
 // The run metrics' norms at the simulated plant's true state (docs/math.md, section 6):
 // f~ = (M - Phi_M) qdd + (C - Phi_C) qd + (F - Phi_F) + (G - Phi_G), with the plant's qdd, its
 // trailing mean and qdd_d.
-template <int N>
+template <int N, typename Ctl>
 class TruthProbe {
  public:
-  using Ctl = core::Controller<N>;
   using Vec = core::Vec<N>;
   using Mat = core::Mat<N>;
 
@@ -60,11 +60,16 @@ class TruthProbe {
   TrailingMean qdd_mean_;
 };
 
-template <int N>
+template <int N, core::BiasNode Bias = core::BiasNode::appended, int Width = 7>
 class ControlLoopN final : public ControlLoop {
  public:
-  using Ctl = core::Controller<N>;
+  using Ctl = core::Controller<N, Bias, core::TanhKind::fast, Width>;
   using Supervisor = SafetySupervisor<static_cast<std::size_t>(N)>;
+  static constexpr NetworkShape kShape{Bias, Width};
+  // weight_counts (weights_file.hpp) computes kappa by formula, for shapes not compiled too.
+  static_assert(network_params(kShape, N, N * N) == Ctl::NetM::kParams &&
+                network_params(kShape, 2 * N, N * N) == Ctl::NetC::kParams &&
+                network_params(kShape, N, N) == Ctl::NetF::kParams && network_params(kShape, N, N) == Ctl::NetG::kParams);
 
   ControlLoopN(const FwConfig& c, hal::JointActuators& a, hal::Clock& k, const LoopOptions& o)
       : cfg_(c),
@@ -107,7 +112,7 @@ class ControlLoopN final : public ControlLoop {
     return s;
   }
   [[nodiscard]] WeightCounts weight_counts() const noexcept override {
-    return firmware::weight_counts(N, cfg_.runtime.controller.gravity_net);
+    return firmware::weight_counts(N, cfg_.runtime.controller.gravity_net, kShape);
   }
   [[nodiscard]] std::array<double, 4> theta_norms() const noexcept override {
     const typename Ctl::Weights& w = controller_->weights();
@@ -474,7 +479,7 @@ class ControlLoopN final : public ControlLoop {
   std::int64_t approach_start_ns_ = 0;
   std::int64_t track_start_ns_ = 0;  // t = 0 of the trajectory
   Supervisor supervisor_;
-  std::optional<TruthProbe<N>> truth_;
+  std::optional<TruthProbe<N, Ctl>> truth_;
   TickRecord record_{};
   std::int64_t period_ns_;
   double period_s_;
@@ -489,10 +494,10 @@ class ControlLoopN final : public ControlLoop {
   bool stop_pending_ = false;
 };
 
-template <int N>
+template <int N, core::BiasNode Bias, int Width>
 std::unique_ptr<ControlLoop> make_control_loop_n(const FwConfig& c, hal::JointActuators& a, hal::Clock& k,
                                                  const LoopOptions& o) {
-  return std::make_unique<ControlLoopN<N>>(c, a, k, o);
+  return std::make_unique<ControlLoopN<N, Bias, Width>>(c, a, k, o);
 }
 
 template <int N>

@@ -234,6 +234,7 @@ std::string_view to_string(TrajectorySource v) noexcept {
 }
 
 std::string_view to_string(AfterEnd v) noexcept { return v == AfterEnd::hold ? "hold" : "loop"; }
+std::string_view to_string(core::BiasNode v) noexcept { return v == core::BiasNode::appended ? "appended" : "inside"; }
 
 std::string read_text_file(const std::filesystem::path& file, std::size_t max_bytes) {
   const auto refuse = [&](const std::string& why) { throw ConfigError(file.string(), "", why, "a readable file"); };
@@ -283,13 +284,15 @@ RuntimeConfig parse_config(std::string_view text, const std::string& source, con
 
 RuntimeConfig detail::read_config_tables(const toml::table& root, const std::string& source,
                                          const RuntimeConfig& base) {
-  static const char* const kTables[] = {"gains", "projection", "options", "plant", "simulation", "trajectory", "weights"};
+  static const char* const kTables[] = {"gains",      "projection", "options", "network",
+                                        "plant",      "simulation", "trajectory", "weights"};
   for (auto&& [k, v] : root) {
     bool known = false;
     for (const char* t : kTables) known = known || k.str() == t;
     if (!known || !v.is_table())
       throw ConfigError(source, std::string(k.str()), node_text(v),
-                        "the tables [gains], [projection], [options], [plant], [simulation], [trajectory], [weights]");
+                        "the tables [gains], [projection], [options], [network], [plant], [simulation], [trajectory], "
+                        "[weights]");
   }
 
   RuntimeConfig c = base;
@@ -348,6 +351,13 @@ RuntimeConfig detail::read_config_tables(const toml::table& root, const std::str
     r.boolean("prediction_error_feedback", cc.prediction_error_feedback);
     r.boolean("monitor_loop_gain", cc.monitor_loop_gain);
     r.number("sigma_modification", cc.sigma_modification);
+    r.reject_unknown();
+  }
+  {
+    NetworkShape& n = c.controller.network;
+    TableReader r(root["network"].as_table(), "network", source);
+    r.choice("bias", n.bias, {{"appended", core::BiasNode::appended}, {"inside", core::BiasNode::inside}});
+    r.integer("width", n.width, 2, 1000);
     r.reject_unknown();
   }
   read_plant(root["plant"].as_table(), source, c.plant);
@@ -435,6 +445,15 @@ void validate(const RuntimeConfig& c, const std::string& source, int joints) {
   check_count(c.controller.xi, joints, source, "gains.xi");
   for (double xi : c.controller.xi)
     if (const core::ConfigIssue issue = core::validate_xi(xi)) bad(source, issue.field, issue.value, issue.allowed);
+  const NetworkShape& net = c.controller.network;
+  if (!width_compiled(net.width)) bad(source, "network.width", net.width, "7, 16 or 32 (the widths compiled)");
+  if (!shape_compiled(net, joints)) {
+    const bool width_differs = net.width != NetworkShape{}.width;
+    throw ConfigError(source, width_differs ? "network.width" : "network.bias",
+        width_differs ? std::to_string(net.width) : '"' + std::string(to_string(net.bias)) + '"',
+        "with " + std::to_string(joints) + " joints only the paper's shape (width 7, bias \"appended\"); widths 7, 16, "
+        "32 with bias \"appended\" or \"inside\" are compiled for " + std::to_string(kShapedJoints) + " joints");
+  }
   validate_plant(c.plant, source);
 
   const SimulationOptions& s = c.simulation;

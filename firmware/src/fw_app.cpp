@@ -35,7 +35,8 @@ WeightSet initial_weights(const FwConfig& cfg) {
   const WeightCounts counts = weight_counts(cfg);
   const bool drawn = cfg.weights.initial.empty();
   WeightSet w = drawn ? draw_initial_weights(cfg.weights.seed, cfg.weights.init_bound,
-                                             static_cast<int>(cfg.joints.size()), cfg.runtime.controller.gravity_net)
+                                             static_cast<int>(cfg.joints.size()), cfg.runtime.controller.gravity_net,
+                                             cfg.runtime.controller.network)
                       : read_weights(cfg.weights.initial, counts);
   check_within_projection(w, cfg.runtime.controller,
                           drawn ? "weights drawn U(-b, b) with weights.init_bound = b = " +

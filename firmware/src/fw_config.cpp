@@ -20,7 +20,8 @@ namespace {
 using detail::node_text;
 using detail::TableReader;
 
-constexpr const char* kControllerTables[] = {"gains", "projection", "options", "plant", "simulation", "trajectory"};
+constexpr const char* kControllerTables[] = {"gains", "projection", "options", "network", "plant", "simulation",
+                                             "trajectory"};
 constexpr const char* kFwTables[] = {"loop", "bus", "buses", "joints", "safety", "telemetry", "weights"};
 
 bool valid_interface(const std::string& s) { return !s.empty() && s.size() <= 15; }
@@ -105,7 +106,7 @@ FwConfig read_fw_config(std::string_view text, const std::string& source) {
     const bool shape_ok = k.str() == "joints" ? v.is_array_of_tables() : v.is_table();
     if (!(ctl || fw) || !shape_ok)
       throw ConfigError(source, std::string(k.str()), node_text(v),
-                        "the tables [gains], [projection], [options], [plant], [simulation], [trajectory], [loop], "
+                        "the tables [gains], [projection], [options], [network], [plant], [simulation], [trajectory], [loop], "
                         "[bus], [buses.NAME], [safety], [telemetry], [weights] and 1 to 8 [[joints]]");
     if (ctl) controller.insert(k, v);
   }

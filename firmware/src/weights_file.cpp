@@ -9,7 +9,6 @@
 
 #include <toml++/toml.h>
 
-#include "sslbpinn/core/controller.hpp"
 #include "sslbpinn/firmware/controller_toml.hpp"
 #include "sslbpinn/firmware/output_file.hpp"
 #include "toml_reader.hpp"
@@ -170,24 +169,24 @@ void check_within_projection(const WeightSet& w, const core::ControllerOptions& 
   }
 }
 
-namespace {
-// kappa of a network of the controller's shape (core/tanh_net.hpp) for n joints.
-template <int N>
-WeightCounts counts_for(bool gravity_net) noexcept {
-  using Ctl = core::Controller<N>;
-  return {static_cast<std::size_t>(Ctl::NetM::kParams), static_cast<std::size_t>(Ctl::NetC::kParams),
-          static_cast<std::size_t>(Ctl::NetF::kParams),
-          gravity_net ? static_cast<std::size_t>(Ctl::NetG::kParams) : std::size_t{0}};
+WeightCounts weight_counts(int joints, bool gravity_net, const NetworkShape& shape) noexcept {
+  if (joints < 1 || joints > kMaxConfigJoints) return {};
+  const int n = joints;
+  const auto kappa = [&](int in, int out) { return static_cast<std::size_t>(network_params(shape, in, out)); };
+  // The controller's nets: q -> vec(M), [q; qd] -> vec(C), qd -> F, q -> G (core/controller.hpp).
+  return {kappa(n, n * n), kappa(2 * n, n * n), kappa(n, n), gravity_net ? kappa(n, n) : std::size_t{0}};
 }
-}  // namespace
 
 WeightCounts weight_counts(int joints, bool gravity_net) noexcept {
-  if (joints < 1 || joints > kMaxConfigJoints) return {};
-  return with_joint_count(static_cast<std::size_t>(joints),
-                          [&](auto n) { return counts_for<decltype(n)::value>(gravity_net); });
+  return weight_counts(joints, gravity_net, NetworkShape{});
 }
 
 WeightSet draw_initial_weights(std::uint64_t seed, double bound, int joints, bool gravity_net) {
+  return draw_initial_weights(seed, bound, joints, gravity_net, NetworkShape{});
+}
+
+WeightSet draw_initial_weights(std::uint64_t seed, double bound, int joints, bool gravity_net,
+                               const NetworkShape& shape) {
   std::mt19937_64 rng(seed);
   const auto draw = [&](std::size_t n) {
     std::vector<double> v(n);
@@ -197,7 +196,7 @@ WeightSet draw_initial_weights(std::uint64_t seed, double bound, int joints, boo
     }
     return v;
   };
-  const WeightCounts n = weight_counts(joints, true);
+  const WeightCounts n = weight_counts(joints, true, shape);
   WeightSet w;
   w.M = draw(n.M);
   w.C = draw(n.C);

@@ -8,6 +8,8 @@ sslbpinn_add_test(sim_experiment_test SOURCES sim_experiment_test.cpp LIBS sslbp
 sslbpinn_add_test(sim_cli_test SOURCES sim_cli_test.cpp LIBS sslbpinn_simapp LABELS unit threads)  # the runs' thread pool
 sslbpinn_add_test(study_statistics_test SOURCES study_statistics_test.cpp LIBS sslbpinn_simapp)
 sslbpinn_add_test(study_test SOURCES study_test.cpp LIBS sslbpinn_simapp LABELS unit threads)
+sslbpinn_add_test(study_figures_test SOURCES study_figures_test.cpp LIBS sslbpinn_simapp LABELS unit closed_loop)
+target_compile_definitions(study_figures_test PRIVATE SSLBPINN_STUDIES_DIR="${PROJECT_SOURCE_DIR}/studies")
 target_compile_definitions(sim_cli_test PRIVATE SSLBPINN_FW_CONFIG_DIR="${PROJECT_SOURCE_DIR}/firmware/config")
 target_compile_definitions(controller_toml_test PRIVATE
   SSLBPINN_PAPER_TOML="${PROJECT_SOURCE_DIR}/firmware/config/paper.toml")

@@ -1,5 +1,6 @@
 // The TOML configuration: defaults, overrides, and errors that name the key, value and range.
 #include "sslbpinn/firmware/controller_toml.hpp"
+#include "sslbpinn/firmware/weights_file.hpp"
 
 #include <signal.h>
 #include <sys/stat.h>
@@ -400,6 +401,47 @@ TEST(ControllerToml, TrajectoryTableRefusals) {
   EXPECT_TRUE(parse_config("[trajectory]\nliteral_typo = true\n", "new.toml").trajectory.literal_typo);
   expect_contains(error_of("[simulation]\nliteral_typo = true\n[trajectory]\nliteral_typo = false\n"),
                   {"simulation.literal_typo", "trajectory.literal_typo alone"});
+}
+
+}  // namespace
+
+namespace {
+
+TEST(ControllerToml, NetworkShapeIsReadAndChecked) {
+  const RuntimeConfig c = parse_config("[network]\nbias = \"inside\"\nwidth = 16\n", "net.toml");
+  EXPECT_EQ(c.controller.network.bias, core::BiasNode::inside);
+  EXPECT_EQ(c.controller.network.width, 16);
+  EXPECT_EQ(RuntimeConfig{}.controller.network, firmware::NetworkShape{});
+  expect_contains(error_of("[network]\nwidth = 8\n"), {"network.width = 8", "7, 16 or 32"});
+  expect_contains(error_of("[network]\nbias = \"middle\"\n"), {"network.bias", "middle", "appended", "inside"});
+  expect_contains(error_of("[network]\nlayers = 4\n"), {"network.layers = 4", "the keys of [network]: bias, width"});
+  // Shapes other than the paper's are compiled for two joints: a three-link arm refuses them.
+  const std::string three = "[plant]\nmodel = \"planar\"\nlinks = 3\nmass = [1, 1, 1]\nlength = [0.5, 0.5, 0.5]\n"
+                            "com = [0.25, 0.25, 0.25]\ninertia = [0.02, 0.02, 0.02]\n";
+  EXPECT_NO_THROW((void)parse_config(three, "three.toml"));
+  expect_contains(error_of(three + "[network]\nwidth = 32\n"), {"network.width = 32", "with 3 joints", "2 joints"});
+  expect_contains(error_of(three + "[network]\nbias = \"inside\"\n"), {"network.bias = \"inside\"", "with 3 joints"});
+}
+
+TEST(ControllerToml, WeightCountsFollowTheShape) {
+  // The inside reading at width 7 (docs/math.md): kappa 147 / 161 / 133 for two joints.
+  const firmware::WeightCounts inside = firmware::weight_counts(2, false, {core::BiasNode::inside, 7});
+  EXPECT_EQ(inside.M, 147U);
+  EXPECT_EQ(inside.C, 161U);
+  EXPECT_EQ(inside.F, 133U);
+  EXPECT_EQ(inside.G, 0U);
+  // Width 16, appended: (2 + 1) 16 + 2 (17 16) + 17 4 = 660 for M; (4 + 1) 16 + 544 + 68 = 692 for C.
+  const firmware::WeightCounts wide = firmware::weight_counts(2, true, {core::BiasNode::appended, 16});
+  EXPECT_EQ(wide.M, 660U);
+  EXPECT_EQ(wide.C, 692U);
+  EXPECT_EQ(wide.F, 626U);
+  EXPECT_EQ(wide.G, 626U);
+  // The paper's shape: the two forms agree.
+  const firmware::WeightCounts paper = firmware::weight_counts(2, false);
+  EXPECT_EQ(paper.M, 165U);
+  EXPECT_EQ(firmware::weight_counts(2, false, firmware::NetworkShape{}).C, paper.C);
+  EXPECT_EQ(firmware::draw_initial_weights(3, 1.0, 2, false, {core::BiasNode::inside, 32}).C.size(),
+            firmware::weight_counts(2, false, {core::BiasNode::inside, 32}).C);
 }
 
 }  // namespace

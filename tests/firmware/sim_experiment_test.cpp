@@ -186,3 +186,29 @@ TEST(Experiment, RateSetsTheTickCount) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Experiment, TheNetworkShapeComesFromTheConfiguration) {
+  firmware::RuntimeConfig c = short_run(1.0);
+  const RunResult paper = run(c, core::Method::sslbpinn, 2);
+  for (const firmware::NetworkShape shape : {firmware::NetworkShape{core::BiasNode::inside, 7},
+                                             firmware::NetworkShape{core::BiasNode::appended, 16},
+                                             firmware::NetworkShape{core::BiasNode::inside, 32}}) {
+    c.controller.network = shape;
+    const RunResult r = run(c, core::Method::sslbpinn, 2);
+    const firmware::WeightCounts n = firmware::weight_counts(2, false, shape);
+    EXPECT_EQ(r.final_weights.M.size(), n.M);
+    EXPECT_EQ(r.final_weights.C.size(), n.C);
+    EXPECT_EQ(r.final_weights.F.size(), n.F);
+    // The same trajectory tracked, by other networks.
+    EXPECT_EQ(r.metrics.ticks, 1000);
+    EXPECT_LT(r.metrics[Rms::e], 0.5);
+    EXPECT_NE(r.metrics[Rms::C], paper.metrics[Rms::C]);
+    // Reproducible, and the initial weights were drawn for this shape.
+    const RunResult again = run(c, core::Method::sslbpinn, 2);
+    EXPECT_EQ(again.final_weights.C, r.final_weights.C);
+  }
+}
+
+}  // namespace

@@ -148,6 +148,26 @@ TEST(Study, AxesSetTheirKeysOnTopOfTheBaseInTheGridsOrder) {
   EXPECT_EQ(c[1], runs[5]);
 }
 
+TEST(Study, TheNetworkShapeIsAnAxisLikeAnyKey) {
+  TempDir dir;
+  const fs::path study = dir.write("net.toml",
+                                   "seeds = 2\n[config.simulation]\nduration = 0.2\n[[axis]]\nkey = \"network.width\"\n"
+                                   "values = [7, 16]\n[[axis]]\nkey = \"network.bias\"\nvalues = [\"appended\", \"inside\"]\n");
+  const Study s = load_study(study);
+  ASSERT_EQ(s.points.size(), 4U);
+  EXPECT_EQ(s.points[3].config.controller.network, (firmware::NetworkShape{core::BiasNode::inside, 16}));
+  const Cli r = cli({"study", study.string(), "--out", (dir / "out").string(), "--quiet"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = csv_rows(dir / "out/results.csv");
+  ASSERT_EQ(rows.size(), 17U);
+  EXPECT_EQ(rows[16][3], "16");
+  EXPECT_EQ(rows[16][4], "inside");
+  EXPECT_NE(rows[1][column(rows[0], "rms_C")], rows[13][column(rows[0], "rms_C")]);
+  // A width the build does not have is refused before any run.
+  TempDir other;
+  expect_refused(other, "[[axis]]\nkey = \"network.width\"\nvalues = [7, 12]\n", {"network.width = 12", "7, 16 or 32"});
+}
+
 TEST(Study, RowsAreTheSimulationsOwnRunsAndTheStatisticsComeFromThem) {
   TempDir dir;
   const fs::path study = dir.write("small.toml", kSmallStudy);

@@ -171,13 +171,16 @@ if(TARGET hil_portable AND TARGET sslbpinn_fw)
   # Baseline-ISA copies of the configuration and runtime libraries for a static sslbpinn-fw.
   # toml++ is used header-only: the build machine has no static libtomlplusplus.
   sslbpinn_hil_sources(_hil_fw_src sslbpinn_config sslbpinn_trajectory sslbpinn_fw)
+  # The guest's firmware runs the paper's network shape only (the HIL configurations'): the other
+  # shapes' loops are left out of its build (SSLBPINN_PAPER_SHAPE_ONLY in control_loop.cpp).
+  list(FILTER _hil_fw_src EXCLUDE REGEX "control_loop_[0-9]+_(appended|inside)_[0-9]+\\.cpp$")
   get_target_property(_toml_inc tomlplusplus::tomlplusplus INTERFACE_INCLUDE_DIRECTORIES)
   add_library(hil_portable_fw STATIC ${_hil_fw_src})
   target_include_directories(hil_portable_fw PUBLIC
     $<TARGET_PROPERTY:sslbpinn_fw,INTERFACE_INCLUDE_DIRECTORIES>)
   target_include_directories(hil_portable_fw SYSTEM PRIVATE ${_toml_inc})
   target_include_directories(hil_portable_fw PRIVATE ${PROJECT_SOURCE_DIR}/firmware/src)
-  target_compile_definitions(hil_portable_fw PRIVATE TOML_HEADER_ONLY=1)
+  target_compile_definitions(hil_portable_fw PRIVATE TOML_HEADER_ONLY=1 SSLBPINN_PAPER_SHAPE_ONLY=1)
   target_link_libraries(hil_portable_fw PUBLIC hil_portable PRIVATE nlohmann_json::nlohmann_json CLI11::CLI11)
   sslbpinn_warnings(hil_portable_fw)
   sslbpinn_hil_baseline_isa(hil_portable_fw)

@@ -15,6 +15,7 @@
 //   [trajectory] source literal_typo approach approach_velocity approach_acceleration file after_end
 //                centre amplitudes frequencies phases udp stream_timeout stream_delay, and
 //                [[trajectory.waypoints]] t q qd (trajectory_config.hpp, docs/trajectories.md)
+//   [network]    bias ("appended" | "inside") width (7, 16 or 32; network_shape.hpp)
 //   [weights]    init_bound (sslbpinn-fw's key; sslbpinn-fw reads the rest of its [weights] itself)
 // Deprecated names still read: options.sign (= sign_function), simulation.weight_init_bound
 // (= weights.init_bound), simulation.literal_typo (= trajectory.literal_typo); giving both names of
@@ -33,6 +34,7 @@
 #include "sslbpinn/core/controller_config.hpp"
 #include "sslbpinn/firmware/config_error.hpp"
 #include "sslbpinn/firmware/joint_count.hpp"
+#include "sslbpinn/firmware/network_shape.hpp"
 #include "sslbpinn/firmware/trajectory_config.hpp"
 #include "sslbpinn/firmware/value_range.hpp"
 #include "sslbpinn/sim_hal/arm_model.hpp"
@@ -66,6 +68,7 @@ struct SimulationOptions {
 struct ControllerSettings : core::ControllerOptions {
   core::ScalarGains gains{};
   std::vector<double> xi;  // gains.xi, one per joint; empty: core::Gains<N>::kDefaultXi on every joint
+  NetworkShape network{};  // [network]
 };
 
 struct RuntimeConfig {
@@ -146,5 +149,6 @@ inline constexpr std::size_t kMaxConfigFileBytes = std::size_t{4} << 20;
 [[nodiscard]] std::string_view to_string(core::RegressorNorm v) noexcept;
 [[nodiscard]] std::string_view to_string(TrajectorySource v) noexcept;
 [[nodiscard]] std::string_view to_string(AfterEnd v) noexcept;
+[[nodiscard]] std::string_view to_string(core::BiasNode v) noexcept;
 
 }  // namespace sslbpinn::firmware

@@ -13,6 +13,7 @@
 
 #include "sslbpinn/core/controller_config.hpp"
 #include "sslbpinn/firmware/config_error.hpp"
+#include "sslbpinn/firmware/network_shape.hpp"
 
 namespace sslbpinn::firmware {
 
@@ -48,13 +49,17 @@ void write_weights(const std::filesystem::path& file, const WeightSet& w, std::s
 void check_within_projection(const WeightSet& w, const core::ControllerOptions& controller,
                              const std::string& source);
 
-// The counts of the controller for `joints` joints (1..8); G = 0 without gravity_net.
+// The counts of the controller for `joints` joints (1..8) with networks of `shape` (the paper's
+// shape without it); G = 0 without gravity_net.
+[[nodiscard]] WeightCounts weight_counts(int joints, bool gravity_net, const NetworkShape& shape) noexcept;
 [[nodiscard]] WeightCounts weight_counts(int joints, bool gravity_net) noexcept;
 
 // Initial weights U(-bound, bound) from std::mt19937_64(seed), drawn in the order M, C, F, G (G
 // always drawn, so M, C, F do not depend on gravity_net; kept only with gravity_net). Each value
 // is -bound + 2 bound u with u = (engine() >> 11) 2^-53, the same on every standard library
 // (std::uniform_real_distribution is not).
+[[nodiscard]] WeightSet draw_initial_weights(std::uint64_t seed, double bound, int joints, bool gravity_net,
+                                             const NetworkShape& shape);
 [[nodiscard]] WeightSet draw_initial_weights(std::uint64_t seed, double bound, int joints, bool gravity_net);
 
 }  // namespace sslbpinn::firmware
