@@ -13,9 +13,15 @@ option(SSLBPINN_TSAN "Build with ThreadSanitizer (for the tests labelled threads
 option(SSLBPINN_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; with SSLBPINN_SANITIZE)" OFF)
 option(SSLBPINN_BUILD_TESTS "Build the unit tests" ON)
 option(SSLBPINN_BUILD_BENCHMARKS "Build the Catch2 benchmarks" ON)
+option(SSLBPINN_NETWORK_SHAPES "Compile the network shapes other than the paper's ([network], two joints)" ON)
 option(SSLBPINN_STATIC "Link executables statically (for the HIL initramfs and targets)" OFF)
 
 include(cmake/Warnings.cmake)
+
+if(NOT SSLBPINN_NETWORK_SHAPES)
+  # The paper's network shape only: validation refuses the others (network_shape.hpp).
+  add_compile_definitions(SSLBPINN_PAPER_SHAPE_ONLY=1)
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 if(CMAKE_CROSSCOMPILING)

@@ -1,6 +1,6 @@
 # Dependencies of a cross build (included by the top-level CMakeLists.txt when
 # CMAKE_CROSSCOMPILING). Debian ships the header-only libraries (Eigen, toml++, CLI11,
-# nlohmann-json) for the build machine only, in /usr/include; the toolchain files let CMake find
+# nlohmann-json, Boost) for the build machine only, in /usr/include; the toolchain files let CMake find
 # their package files there. Adding /usr/include itself to a cross compiler's search path would
 # mix the build machine's C library headers into the target build, so the headers are exposed
 # through a directory that holds nothing but links to them.
@@ -36,9 +36,13 @@ function(sslbpinn_cross_retarget_includes target)
   set_target_properties(${target} PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${dirs}")
 endfunction()
 
-foreach(d toml++ CLI nlohmann)
+foreach(d toml++ CLI nlohmann boost)
   sslbpinn_cross_header_dir(${d})
 endforeach()
+
+# Boost.Math, header-only (sslbpinn-sim's statistics).
+add_library(Boost::headers INTERFACE IMPORTED GLOBAL)
+set_target_properties(Boost::headers PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${SSLBPINN_CROSS_INCLUDE}")
 
 add_library(tomlplusplus::tomlplusplus INTERFACE IMPORTED GLOBAL)
 set_target_properties(tomlplusplus::tomlplusplus PROPERTIES

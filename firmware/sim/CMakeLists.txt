@@ -1,8 +1,10 @@
 # sslbpinn-sim: the paper's simulation over many seeds, and studies over configuration keys
 # (library for the tests, thin executable).
-find_package(Boost 1.71 REQUIRED)  # Boost.Math (header-only): the Student t and binomial distributions
+if(NOT TARGET Boost::headers)  # a cross build defines it (cmake/CrossDeps.cmake)
+  find_package(Boost 1.71 REQUIRED)  # Boost.Math (header-only): the Student t and binomial distributions
+endif()
 add_library(sslbpinn_simapp STATIC
-  cli.cpp experiment.cpp report.cpp seeds.cpp plot_script.cpp
+  cli.cpp experiment.cpp report.cpp seeds.cpp plot_script.cpp run_pool.cpp
   statistics.cpp study_file.cpp study_results.cpp study_report.cpp study_runner.cpp)
 target_include_directories(sslbpinn_simapp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # The configuration's table reader (toml_reader.hpp): a study applies its values as tables.

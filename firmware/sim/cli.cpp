@@ -25,6 +25,7 @@
 #include "experiment.hpp"
 #include "plot_script.hpp"
 #include "report.hpp"
+#include "run_pool.hpp"
 #include "seeds.hpp"
 #include "study_file.hpp"
 #include "study_runner.hpp"
@@ -130,7 +131,7 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
       "Exit codes: 0 success, 1 a run or an output failed, 2 bad input.\n"
       "Studies (sweeps over configuration keys, seeds and methods, with statistics; docs/studies.md):\n"
       "  sslbpinn-sim study FILE.toml [--out DIR] [--shard I/N] [--jobs J] [--plots]   (--help for more)\n"
-      "  sslbpinn-sim merge FILE.toml [--out DIR] [--plots] [SHARD.csv ...]");
+      "  sslbpinn-sim merge FILE.toml [--out DIR] [--plots] [--results SHARD.csv ...]");
 
   std::vector<const char*> argv;
   for (const std::string& a : args) argv.push_back(a.c_str());
@@ -242,10 +243,7 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
   summary.runs.resize(jobs_list.size());
   summary.threads = static_cast<unsigned>(std::min<std::size_t>(jobs, jobs_list.size()));
 
-  std::atomic<std::size_t> next{0};
-  std::atomic<bool> failed{false};
   std::mutex mu;
-  std::exception_ptr error;
   std::size_t done = 0;
   const bool tty = isatty(STDERR_FILENO) != 0;
   const auto start = std::chrono::steady_clock::now();
@@ -253,11 +251,7 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
                                       firmware::format_double(summary.config.simulation.duration) + " s at " +
                                       firmware::format_double(summary.config.simulation.rate) + " Hz, preset " + preset;
 
-  const auto worker = [&] {
-    while (!failed) {
-      const std::size_t i = next.fetch_add(1);
-      if (i >= jobs_list.size()) return;
-      try {
+  const auto job = [&](std::size_t i) {
         RunRequest req;
         req.method = jobs_list[i].method;
         req.seed = jobs_list[i].seed;
@@ -284,23 +278,13 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
                         static_cast<unsigned long long>(jobs_list[i].seed), summary.runs[i].wall_seconds);
           err << buf << (tty ? "" : "\n") << std::flush;
         }
-      } catch (...) {
-        std::lock_guard lock(mu);
-        if (!error) error = std::current_exception();
-        failed = true;
-      }
-    }
   };
-  {
-    std::vector<std::thread> pool;
-    for (unsigned t = 0; t < summary.threads; ++t) pool.emplace_back(worker);
-    for (std::thread& t : pool) t.join();
-  }
+  const std::optional<PoolFailure> failure = run_pool(jobs_list.size(), summary.threads, job);
   if (!quiet && tty) err << "\n";
   summary.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (error) {
+  if (failure) {
     try {
-      std::rethrow_exception(error);
+      std::rethrow_exception(failure->error);
     } catch (const std::exception& e) {
       err << "sslbpinn-sim: run failed: " << e.what() << "\n";
     }

@@ -224,13 +224,6 @@ std::string mean_sd(const Stats& st) {
   return out;
 }
 
-std::string p_value(double p) {
-  if (!std::isfinite(p)) return "-";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, p < 1e-3 ? "%.1e" : "%.3f", p);
-  return buf;
-}
-
 std::string pad(const std::string& s, std::size_t w) { return s.size() >= w ? s + " " : s + std::string(w - s.size(), ' '); }
 
 }  // namespace
@@ -409,7 +402,7 @@ void print_table(std::ostream& out, const Summary& s) {
       std::string per_seed = fmt(2, c.improvement.mean, true);
       if (c.n >= 2) per_seed += " [" + fmt(2, c.improvement.low, true) + ", " + fmt(2, c.improvement.high, true) + "]";
       line += pad(per_seed, 22) + pad(std::to_string(c.better) + "/" + std::to_string(c.n), 8) +
-              pad(p_value(c.wilcoxon_p), 8) + p_value(c.sign_p);
+              pad(p_value_text(c.wilcoxon_p), 8) + p_value_text(c.sign_p);
     }
     out << line << '\n';
   }

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numeric>
 #include <stdexcept>
@@ -97,6 +98,13 @@ double sign_test_p(std::size_t positive, std::size_t negative) {
   const boost::math::binomial_distribution<double> dist(static_cast<double>(n), 0.5);
   const double k = static_cast<double>(std::min(positive, negative));
   return std::min(1.0, 2.0 * boost::math::cdf(dist, k));
+}
+
+std::string p_value_text(double p) {
+  if (!std::isfinite(p)) return "-";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, p < 1e-3 ? "%.1e" : "%.3f", p);
+  return buf;
 }
 
 PairedComparison compare_paired(const std::vector<double>& baseline, const std::vector<double>& sslbpinn,

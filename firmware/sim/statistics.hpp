@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <string>
 #include <vector>
 
 namespace sslbpinn::simapp {
@@ -28,6 +29,9 @@ struct MeanInterval {
 // Two-sided exact sign test: P(X <= min(k, n - k)) doubled (capped at 1), X ~ Binomial(n, 1/2),
 // n = positive + negative (ties dropped). NaN when n = 0.
 [[nodiscard]] double sign_test_p(std::size_t positive, std::size_t negative);
+
+// A p-value for tables: 3 decimals, or 2 significant digits below 0.001; "-" when NaN.
+[[nodiscard]] std::string p_value_text(double p);
 
 // One metric compared over paired seeds; "better" means a smaller value for SS-LbPINN.
 struct PairedComparison {

@@ -23,13 +23,6 @@ std::string fixed(double v, int decimals, bool sign = false) {
   return buf;
 }
 
-std::string p_text(double p) {
-  if (!std::isfinite(p)) return "-";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, p < 1e-3 ? "%.1e" : "%.3f", p);
-  return buf;
-}
-
 std::string pad(std::string s, std::size_t w) {
   if (s.size() < w) s.append(w - s.size(), ' ');
   return s + ' ';
@@ -163,7 +156,7 @@ void print_study_table(std::ostream& out, const Study& s, const std::vector<Poin
                                    ", " + fixed(c.improvement.high, 2, true) + "]";
       out << "  " << pad(std::string(kRmsInfo[i].label), w0 - 2) << pad(fixed(c.improvement_of_means, 2, true), w1)
           << pad(interval, w2) << pad(std::to_string(c.better) + "/" + std::to_string(c.n), w3)
-          << pad(p_text(c.wilcoxon_p), w4) << p_text(c.sign_p) << '\n';
+          << pad(p_value_text(c.wilcoxon_p), w4) << p_value_text(c.sign_p) << '\n';
     }
   }
 }

@@ -22,6 +22,7 @@
 
 #include "cli.hpp"
 #include "plot_script.hpp"
+#include "run_pool.hpp"
 #include "study_file.hpp"
 #include "study_report.hpp"
 #include "study_results.hpp"
@@ -252,48 +253,33 @@ int run_study_cli(const std::vector<std::string>& args, std::ostream& out, std::
     {
       ResultsAppender appender(file, s, done.complete_bytes);
       Progress progress(err, plan.size(), done.rows.size(), c.quiet);
-      std::atomic<std::size_t> next{0};
-      std::atomic<bool> failed{false};
       std::mutex mu;
-      std::exception_ptr error;
-      std::string failed_run;
-      const auto worker = [&] {
-        while (!failed) {
-          const std::size_t i = next.fetch_add(1);
-          if (i >= todo.size()) return;
-          try {
-            RunRequest rq;
-            rq.method = todo[i].method;
-            rq.seed = todo[i].seed;
-            const RunResult r = run_experiment(s.points[todo[i].point].config, rq);
-            // A run that diverged is a result like any other (statistics count it apart).
-            StudyRow row{todo[i], r.metrics};
-            const std::string text = row_text(s, row);
-            std::lock_guard lock(mu);
-            if (failed) return;
-            appender.append(text);
-            rows.push_back(row);
-            progress.run_done();
-          } catch (...) {
-            std::lock_guard lock(mu);
-            if (!error) {
-              error = std::current_exception();
-              failed_run = run_name(s, todo[i]);
-            }
-            failed = true;
-          }
-        }
-      };
-      std::vector<std::thread> pool;
-      const std::size_t threads = std::min<std::size_t>(jobs, std::max<std::size_t>(1, todo.size()));
-      for (std::size_t t = 0; t < threads; ++t) pool.emplace_back(worker);
-      for (std::thread& t : pool) t.join();
-      progress.finish();
-      if (error) {
+      bool append_failed = false;
+      const std::optional<PoolFailure> failure = run_pool(todo.size(), jobs, [&](std::size_t i) {
+        RunRequest rq;
+        rq.method = todo[i].method;
+        rq.seed = todo[i].seed;
+        const RunResult r = run_experiment(s.points[todo[i].point].config, rq);
+        // A run that diverged is a result like any other (statistics count it apart).
+        StudyRow row{todo[i], r.metrics};
+        const std::string text = row_text(s, row);
+        std::lock_guard lock(mu);
+        if (append_failed) return;  // after a failed append the file ends in a partial row
         try {
-          std::rethrow_exception(error);
+          appender.append(text);
+        } catch (...) {
+          append_failed = true;
+          throw;
+        }
+        rows.push_back(row);
+        progress.run_done();
+      });
+      progress.finish();
+      if (failure) {
+        try {
+          std::rethrow_exception(failure->error);
         } catch (const std::exception& e) {
-          err << "sslbpinn-sim study: run " << failed_run << " failed: " << e.what() << "; the " << rows.size()
+          err << "sslbpinn-sim study: run " << run_name(s, todo[failure->index]) << " failed: " << e.what() << "; the " << rows.size()
               << " finished run(s) are kept in " << file.string() << " and a new start resumes from them\n";
         }
         return kExitRunFailed;

@@ -408,6 +408,13 @@ TEST(ControllerToml, TrajectoryTableRefusals) {
 namespace {
 
 TEST(ControllerToml, NetworkShapeIsReadAndChecked) {
+  if (!firmware::kOtherShapesBuilt) {
+    // A build of the paper's shape alone refuses the others, naming the key and the option.
+    expect_contains(error_of("[network]\nwidth = 16\n"), {"network.width = 16", "SSLBPINN_NETWORK_SHAPES"});
+    expect_contains(error_of("[network]\nbias = \"inside\"\n"), {"network.bias = \"inside\""});
+    EXPECT_NO_THROW((void)parse_config("[network]\nwidth = 7\nbias = \"appended\"\n", "net.toml"));
+    return;
+  }
   const RuntimeConfig c = parse_config("[network]\nbias = \"inside\"\nwidth = 16\n", "net.toml");
   EXPECT_EQ(c.controller.network.bias, core::BiasNode::inside);
   EXPECT_EQ(c.controller.network.width, 16);

@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
+#include "sim_cli_run.hpp"
 #include "experiment.hpp"
 #include "process.hpp"
 #include "report.hpp"
@@ -29,17 +30,8 @@ using sslbpinn::test::entries;
 using sslbpinn::test::read_all;
 using sslbpinn::test::TempDir;
 
-struct Cli {
-  int code;
-  std::string out, err;
-};
-
-Cli cli(std::vector<std::string> args) {
-  args.insert(args.begin(), "sslbpinn-sim");
-  std::ostringstream out, err;
-  const int code = run_cli(args, out, err);
-  return {code, out.str(), err.str()};
-}
+using sslbpinn::test::cli;
+using sslbpinn::test::Cli;
 
 void expect_bitwise_equal(const firmware::WeightSet& a, const firmware::WeightSet& b) {
   for (const auto& [x, y] : {std::pair{&a.M, &b.M}, std::pair{&a.C, &b.C}, std::pair{&a.F, &b.F}}) {

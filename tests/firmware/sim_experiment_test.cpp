@@ -190,6 +190,7 @@ TEST(Experiment, RateSetsTheTickCount) {
 namespace {
 
 TEST(Experiment, TheNetworkShapeComesFromTheConfiguration) {
+  if (!firmware::kOtherShapesBuilt) GTEST_SKIP() << "this build has the paper's network shape only";
   firmware::RuntimeConfig c = short_run(1.0);
   const RunResult paper = run(c, core::Method::sslbpinn, 2);
   for (const firmware::NetworkShape shape : {firmware::NetworkShape{core::BiasNode::inside, 7},

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "cli.hpp"
+#include "sim_cli_run.hpp"
 #include "experiment.hpp"
 #include "sslbpinn/firmware/config_error.hpp"
 #include "study_file.hpp"
@@ -24,17 +25,8 @@ using sslbpinn::test::read_all;
 using sslbpinn::test::TempDir;
 namespace fs = std::filesystem;
 
-struct Cli {
-  int code;
-  std::string out, err;
-};
-
-Cli cli(std::vector<std::string> args) {
-  args.insert(args.begin(), "sslbpinn-sim");
-  std::ostringstream out, err;
-  const int code = run_cli(args, out, err);
-  return {code, out.str(), err.str()};
-}
+using sslbpinn::test::cli;
+using sslbpinn::test::Cli;
 
 // Two rates x three seeds x two methods = 12 runs of 0.3 s.
 constexpr const char* kSmallStudy = R"(title = "small"
@@ -149,6 +141,7 @@ TEST(Study, AxesSetTheirKeysOnTopOfTheBaseInTheGridsOrder) {
 }
 
 TEST(Study, TheNetworkShapeIsAnAxisLikeAnyKey) {
+  if (!firmware::kOtherShapesBuilt) GTEST_SKIP() << "this build has the paper's network shape only";
   TempDir dir;
   const fs::path study = dir.write("net.toml",
                                    "seeds = 2\n[config.simulation]\nduration = 0.2\n[[axis]]\nkey = \"network.width\"\n"

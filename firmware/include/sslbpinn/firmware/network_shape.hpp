@@ -21,13 +21,21 @@ inline constexpr int kNetworkHiddenLayers = 3;
 inline constexpr std::array<int, 3> kNetworkWidths{7, 16, 32};
 inline constexpr int kShapedJoints = 2;  // the joint count the shapes other than the default are compiled for
 
+// A build with SSLBPINN_NETWORK_SHAPES=OFF (the sanitizer and emulated presets: the other shapes'
+// loops are the same template) and the HIL guest's firmware have the paper's shape only.
+#ifdef SSLBPINN_PAPER_SHAPE_ONLY
+inline constexpr bool kOtherShapesBuilt = false;
+#else
+inline constexpr bool kOtherShapesBuilt = true;
+#endif
+
 [[nodiscard]] constexpr bool width_compiled(int width) noexcept {
   for (int w : kNetworkWidths)
     if (w == width) return true;
   return false;
 }
 [[nodiscard]] constexpr bool shape_compiled(const NetworkShape& s, int joints) noexcept {
-  return s == NetworkShape{} || (joints == kShapedJoints && width_compiled(s.width));
+  return s == NetworkShape{} || (kOtherShapesBuilt && joints == kShapedJoints && width_compiled(s.width));
 }
 
 // kappa of a network In -> Out of this shape (core::TanhNet<In, Out, width, 3, bias>::kParams).
