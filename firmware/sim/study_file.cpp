@@ -3,6 +3,7 @@
 #include "study_file.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <set>
@@ -22,6 +23,7 @@ namespace fs = std::filesystem;
 using firmware::ConfigError;
 
 constexpr std::size_t kMaxPoints = 100000;
+constexpr std::size_t kMaxStudySeeds = 10000;  // 20000 runs a point: more than any interval needs
 
 // The value as written (numbers in their shortest form); a string without its quotes.
 std::string label_of(const toml::node& n) {
@@ -212,6 +214,17 @@ std::string Study::describe(const StudyPoint& p) const {
 
 void check_initial_weights(const firmware::RuntimeConfig& config, const std::vector<std::uint64_t>& seeds,
                            const std::string& source) {
+  // Each entry of U(-b, b) is at most b: b sqrt(kappa) inside every ball means no draw can leave it.
+  const auto& cc = config.controller;
+  const firmware::WeightCounts n =
+      firmware::weight_counts(config.plant.joints(), cc.gravity_net, cc.network);
+  const double b = config.simulation.weight_init_bound;
+  const auto inside = [&](std::size_t count, double bar) {
+    return count == 0 || b * std::sqrt(static_cast<double>(count)) < bar;
+  };
+  if (inside(n.M, cc.bound_M.theta_bar) && inside(n.C, cc.bound_C.theta_bar) && inside(n.F, cc.bound_F.theta_bar) &&
+      inside(n.G, cc.bound_G.theta_bar))
+    return;
   for (std::uint64_t seed : seeds)
     firmware::check_within_projection(
         firmware::draw_initial_weights(seed, config.simulation.weight_init_bound, config.plant.joints(),
@@ -222,20 +235,28 @@ void check_initial_weights(const firmware::RuntimeConfig& config, const std::vec
 }
 
 Study load_study(const fs::path& file) {
+  std::string text;
+  try {
+    text = firmware::read_text_file(file);
+  } catch (const ConfigError& e) {
+    throw StudyError(e.what());
+  }
+  return parse_study(text, file);
+}
+
+Study parse_study(std::string_view text, const fs::path& file) {
   Study s;
   s.file = file;
   const std::string name = file.string();
   const Reader rd{name};
   toml::table doc;
   try {
-    doc = toml::parse(firmware::read_text_file(file), name);
+    doc = toml::parse(text, name);
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
     os << name << ": syntax error at line " << e.source().begin.line << ", column " << e.source().begin.column << ": "
        << e.description();
     throw StudyError(os.str());
-  } catch (const ConfigError& e) {
-    throw StudyError(e.what());
   }
   rd.only_keys(doc, "", {"title", "base", "seeds", "methods", "diverged_e", "config", "axis", "plot"});
 
@@ -277,7 +298,9 @@ Study load_study(const fs::path& file) {
   if (seeds == nullptr) {
     s.seeds = parse_seeds("10");
   } else if (const auto* i = seeds->as_integer(); i != nullptr) {
-    if (i->get() < 1 || i->get() > 1000000) rd.fail("seeds", label_of(*seeds), "an integer N in [1, 1000000] (seeds 0..N-1) or a list such as \"0-9\"");
+    if (i->get() < 1 || i->get() > static_cast<std::int64_t>(kMaxStudySeeds))
+      rd.fail("seeds", label_of(*seeds), "an integer N in [1, " + std::to_string(kMaxStudySeeds) +
+                                             "] (seeds 0..N-1) or a list such as \"0-9\"");
     s.seeds = parse_seeds(std::to_string(i->get()));
   } else if (const auto* str = seeds->as_string(); str != nullptr) {
     try {
@@ -288,6 +311,8 @@ Study load_study(const fs::path& file) {
   } else {
     rd.fail("seeds", label_of(*seeds), "an integer N (seeds 0..N-1) or a string such as \"0-9\" or \"0,3,7-9\"");
   }
+  if (s.seeds.size() > kMaxStudySeeds)
+    rd.fail("seeds", label_of(*seeds), "at most " + std::to_string(kMaxStudySeeds) + " seeds");
 
   if (const toml::node* n = doc.get("methods")) {
     const toml::array* arr = n->as_array();
@@ -341,6 +366,8 @@ Study load_study(const fs::path& file) {
       throw StudyError(name + ": the grid has more than " + std::to_string(kMaxPoints) + " points; allowed: at most " +
                        std::to_string(kMaxPoints));
   }
+  // The initial weights depend on few keys: each distinct set is checked once over the seeds.
+  std::set<std::string> weights_checked;
   std::vector<std::size_t> odometer(s.axes.size(), 0);
   for (std::size_t p = 0; p < total; ++p) {
     StudyPoint pt;
@@ -358,7 +385,16 @@ Study load_study(const fs::path& file) {
       }
       firmware::validate(cfg, where);
       check_trajectory(cfg, where);
-      check_initial_weights(cfg, s.seeds, where);
+      const auto& cc = cfg.controller;
+      const std::string weights_key = firmware::format_double(cfg.simulation.weight_init_bound) + "/" +
+                                      std::to_string(cfg.plant.joints()) + "/" + std::to_string(cc.gravity_net) + "/" +
+                                      std::to_string(static_cast<int>(cc.network.bias)) + "/" +
+                                      std::to_string(cc.network.width) + "/" +
+                                      firmware::format_double(cc.bound_M.theta_bar) + "/" +
+                                      firmware::format_double(cc.bound_C.theta_bar) + "/" +
+                                      firmware::format_double(cc.bound_F.theta_bar) + "/" +
+                                      firmware::format_double(cc.bound_G.theta_bar);
+      if (weights_checked.insert(weights_key).second) check_initial_weights(cfg, s.seeds, where);
     } catch (const ConfigError& e) {
       throw StudyError(e.what());
     }

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "sslbpinn/core/controller_config.hpp"
@@ -63,6 +64,8 @@ struct Study {
 // StudyError before any run for an unknown key, an empty or repeated axis, a value the
 // configuration refuses (naming the axis and the value), a bad seed list or method.
 [[nodiscard]] Study load_study(const std::filesystem::path& file);
+// The same from the file's text; `file` names it in messages and anchors a relative `base`.
+[[nodiscard]] Study parse_study(std::string_view text, const std::filesystem::path& file);
 
 // One run of a study: the point, the seed and the method.
 struct StudyRun {

@@ -127,7 +127,11 @@ ResultsRead read_results(const fs::path& file, const Study& s) {
   } catch (const firmware::ConfigError& e) {
     throw StudyError(e.what());
   }
-  const std::string name = file.string();
+  return parse_results(text, file.string(), s);
+}
+
+ResultsRead parse_results(const std::string& text, const std::string& name, const Study& s) {
+  ResultsRead r;
   const std::size_t last_newline = text.rfind('\n');
   const std::size_t complete = last_newline == std::string::npos ? 0 : last_newline + 1;
   r.partial_row = complete < text.size();

@@ -39,6 +39,8 @@ struct ResultsRead {
 // file and the line for another study's header, a row of a run the study does not have (another
 // point id, seed or method), a run given twice, or a malformed row.
 [[nodiscard]] ResultsRead read_results(const std::filesystem::path& file, const Study& s);
+// The same from the file's text; `name` names it in messages.
+[[nodiscard]] ResultsRead parse_results(const std::string& text, const std::string& name, const Study& s);
 
 // Rows in the order of `order` (every row's run must be in it).
 [[nodiscard]] std::vector<StudyRow> in_order(std::vector<StudyRow> rows, const std::vector<StudyRun>& order);

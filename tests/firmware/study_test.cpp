@@ -82,7 +82,10 @@ TEST(Study, BadStudyFilesAreRefusedBeforeAnyRunNamingTheAxisAndTheValue) {
   // A wrong type, an unknown study key, a bad seed count, an unknown method.
   expect_refused(dir, "[[axis]]\nkey = \"simulation.rate\"\nvalues = [\"fast\"]\n", {"simulation.rate", "fast"});
   expect_refused(dir, "sedes = 3\n", {"sedes", "unknown key"});
-  expect_refused(dir, "seeds = 0\n", {"seeds = 0", "[1, 1000000]"});
+  expect_refused(dir, "seeds = 0\n", {"seeds = 0", "[1, 10000]"});
+  // Initial weights outside the projection's ball (|U(-7, 7)| over 179 weights is about 54 > 50).
+  expect_refused(dir, "[config.weights]\ninit_bound = 7.0\n[[axis]]\nkey = \"gains.k1\"\nvalues = [10, 20]\n",
+                 {"at gains.k1 = 10", "weights.init_bound = b = 7, seed 0"});
   expect_refused(dir, "methods = [\"sslbpinn\", \"lbpinn\"]\n", {"methods", "lbpinn"});
   // One key on two axes, a linked axis with a value of the wrong length, a bad preset.
   expect_refused(dir,
@@ -100,6 +103,14 @@ TEST(Study, BadStudyFilesAreRefusedBeforeAnyRunNamingTheAxisAndTheValue) {
                  {"plot.metrics = Q"});
   // A syntax error names the line.
   expect_refused(dir, "[[axis]\n", {"line 1"});
+  // The command lines: help, a missing file, a bad flag.
+  const Cli help = cli({"study", "--help"});
+  EXPECT_EQ(help.code, 0);
+  EXPECT_NE(help.out.find("--shard"), std::string::npos) << help.out;
+  EXPECT_EQ(cli({"merge", "--help"}).code, 0);
+  EXPECT_EQ(cli({"study", (dir / "none.toml").string()}).code, kExitBadInput);
+  EXPECT_EQ(cli({"study", "--jobs", "0", (dir / "bad.toml").string()}).code, kExitBadInput);
+  EXPECT_NE(cli({"--help"}).out.find("sslbpinn-sim study FILE.toml"), std::string::npos);
 }
 
 TEST(Study, AxesSetTheirKeysOnTopOfTheBaseInTheGridsOrder) {
@@ -237,6 +248,10 @@ TEST(Study, AnUnfinishedRowIsDroppedAndTheResumedStudyGivesTheSameFile) {
   const Cli r = cli({"study", study.string(), "--out", (dir / "cut").string()});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("5 run(s) done, 7 to run"), std::string::npos) << r.err;
+  // The progress, not on a terminal: a line per tenth of the runs, from the runs already done.
+  EXPECT_NE(r.err.find("] 6/12 runs, "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("] 12/12 runs, "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(", ETA "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("unfinished last row"), std::string::npos) << r.err;
   EXPECT_EQ(read_all(dir / "cut/results.csv"), whole);
   EXPECT_EQ(read_all(dir / "cut/statistics.csv"), whole_stats);
@@ -298,6 +313,26 @@ TEST(Study, TwoShardsMergedEqualOneUnshardedRunRowForRow) {
   const Cli bad = cli({"study", study.string(), "--out", sharded.string(), "--shard", "3/2"});
   EXPECT_EQ(bad.code, kExitBadInput);
   EXPECT_NE(bad.err.find("--shard 3/2"), std::string::npos) << bad.err;
+}
+
+TEST(Study, OneMethodGivesItsMeansAndNoComparison) {
+  TempDir dir;
+  const fs::path study = dir.write("one.toml", "methods = [\"baseline\"]\n" + std::string(kSmallStudy));
+  const Cli r = cli({"study", study.string(), "--out", (dir / "out").string(), "--quiet"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = csv_rows(dir / "out/results.csv");
+  ASSERT_EQ(rows.size(), 7U);  // 2 rates x 3 seeds, baseline only
+  for (std::size_t i = 1; i < rows.size(); ++i) EXPECT_EQ(rows[i][2], "baseline");
+  const auto st = csv_rows(dir / "out/statistics.csv");
+  const auto& sh = st[0];
+  double mean = 0;
+  for (std::size_t i = 1; i <= 3; ++i) mean += std::stod(rows[i][column(rows[0], "rms_F")]) / 3;
+  for (const auto& row : st)
+    if (row.size() > 5 && row[column(sh, "metric")] == "F" && row[column(sh, "simulation.rate")] == "500") {
+      EXPECT_NEAR(std::stod(row[column(sh, "baseline_mean")]), mean, 1e-12);
+      EXPECT_EQ(row[column(sh, "improvement_of_means")], "");  // no comparison with one method
+      EXPECT_EQ(row[column(sh, "n")], "3");
+    }
 }
 
 TEST(Study, DivergedRunsAreKeptCountedAndLeftOutOfTheComparisons) {

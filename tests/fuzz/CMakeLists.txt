@@ -46,6 +46,8 @@ sslbpinn_add_fuzzer(fuzz_fw_config SOURCES fuzz_fw_config.cpp LIBS sslbpinn_fw t
 sslbpinn_add_fuzzer(fuzz_weights SOURCES fuzz_weights.cpp
   LIBS sslbpinn_config tomlplusplus::tomlplusplus DICT toml.dict)
 sslbpinn_add_fuzzer(fuzz_seeds SOURCES fuzz_seeds.cpp LIBS sslbpinn_simapp)
+sslbpinn_add_fuzzer(fuzz_study_file SOURCES fuzz_study_file.cpp LIBS sslbpinn_simapp DICT toml.dict SEEDS studies)
+sslbpinn_add_fuzzer(fuzz_study_results SOURCES fuzz_study_results.cpp LIBS sslbpinn_simapp)
 sslbpinn_add_fuzzer(fuzz_setpoint_datagram SOURCES fuzz_setpoint_datagram.cpp LIBS sslbpinn_trajectory)
 sslbpinn_add_fuzzer(fuzz_trajectory_csv SOURCES fuzz_trajectory_csv.cpp LIBS sslbpinn_trajectory
   DICT trajectory_csv.dict)
