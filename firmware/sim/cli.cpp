@@ -297,6 +297,7 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
     if (!plots_dir.empty()) {
       const fs::path data = fs::path(plots_dir) / "plot_data.csv";
       write_plot_csv(data, summary.runs);
+      write_seed_band_csv(fs::path(plots_dir) / "plot_seeds.csv", summary.runs);
       std::vector<std::string> cmd = {python.string(), script.string(), data.string(), plots_dir,
                                       "--preset", preset};
       if (spawn_wait(cmd) != 0) {

@@ -4,9 +4,10 @@
 Usage: plot_results.py PLOT_DATA_CSV OUT_DIR [--preset NAME]
 
 PLOT_DATA_CSV is what `sslbpinn-sim --plots DIR` writes (DIR/plot_data.csv): one row per
-(method, seed, 10 ms block) with the block means of the per-tick norms. The time plots show one
-run per method (the first seed), as the paper does; improvement_over_seeds.png shows the
-difference baseline - SS-LbPINN over all seeds (mean and +- 1 sd).
+(method, 10 ms block) of the first seed's runs, with the block means of the per-tick norms. The
+time plots show one run per method, as the paper does; improvement_over_seeds.png shows the
+difference baseline - SS-LbPINN over all seeds (mean and +- 1 sd per block), from plot_seeds.csv
+beside it.
 """
 import argparse
 import csv
@@ -39,10 +40,6 @@ def load(path):
     for key, rows in runs.items():
         data[key] = {k: np.array([r[k] for r in rows]) for k in rows[0]}
     return data
-
-
-def seeds_of(data, method):
-    return sorted(s for m, s in data if m == method)
 
 
 def first_seed(data):
@@ -129,20 +126,25 @@ def main():
           "Skew residual (xi^T kron xi^T)((dPhi_M/dx) qd - 2 Phi_C), zero for a skew-consistent model", log=True)
     finish(fig, axes, os.path.join(a.out_dir, "etilde.png"), f"Prediction error {sub}", nseeds)
 
-    paired = [s for s in seeds_of(data, "sslbpinn") if ("baseline", s) in data]
-    if len(paired) > 1:
-        improvement_over_seeds(data, paired, os.path.join(a.out_dir, "improvement_over_seeds.png"), plant)
+    bands = os.path.join(os.path.dirname(os.path.abspath(a.csv)), "plot_seeds.csv")
+    if os.path.exists(bands):
+        improvement_over_seeds(bands, os.path.join(a.out_dir, "improvement_over_seeds.png"), plant)
 
 
-def improvement_over_seeds(data, seeds, path, plant):
+def improvement_over_seeds(bands_csv, path, plant):
     """Mean +- sd over seeds of baseline - SS-LbPINN: above zero, SS-LbPINN has the smaller error."""
+    with open(bands_csv, newline="") as f:
+        rows_in = list(csv.DictReader(f))
+    if not rows_in or int(rows_in[0]["seeds"]) < 2:
+        return
+    nseeds = int(rows_in[0]["seeds"])
+    band = {k: np.array([float(r[k]) for r in rows_in]) for k in rows_in[0]}
     rows = [("M", "|M - Phi_M|_F [kg m^2]"), ("C", "|C - Phi_C|_F [kg m^2/s]"), ("F", "|F - Phi_F| [N m]"),
             ("ftilde_avg", "|f~| (qdd 10 ms avg) [N m]")]
     fig, axes = plt.subplots(len(rows), 1, figsize=(9, 9.5), sharex=True)
-    t = data[("sslbpinn", seeds[0])]["t"]
+    t = band["t"]
     for ax, (col, label) in zip(axes, rows):
-        d = np.vstack([data[("baseline", s)][col] - data[("sslbpinn", s)][col] for s in seeds])
-        mean, sd = d.mean(axis=0), d.std(axis=0, ddof=1)
+        mean, sd = band[col + "_mean"], band[col + "_sd"]
         ax.fill_between(t, mean - sd, mean + sd, color="#2ca02c", alpha=0.25, lw=0, label="+- 1 sd over seeds")
         ax.plot(t, mean, color="#2ca02c", lw=1.0, label="mean over seeds")
         ax.axhline(0.0, color="k", lw=0.7)
@@ -155,7 +157,7 @@ def improvement_over_seeds(data, seeds, path, plant):
         ax.margins(x=0)
     axes[-1].set_xlabel("time t [s]")
     axes[0].legend(loc="upper right", fontsize=8, framealpha=0.9)
-    fig.suptitle(f"Improvement of SS-LbPINN over the baseline, {len(seeds)} seeds ({plant}; 10 ms block means)",
+    fig.suptitle(f"Improvement of SS-LbPINN over the baseline, {nseeds} seeds ({plant}; 10 ms block means)",
                  fontsize=11)
     fig.tight_layout()
     fig.savefig(path, dpi=130)

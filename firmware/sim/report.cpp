@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <map>
 #include <optional>
 #include <ostream>
@@ -265,8 +266,11 @@ void write_plot_csv(const std::filesystem::path& file, const std::vector<RunResu
   for (const RmsInfo& i : kRmsInfo) line += ',' + std::string(i.name);
   out.write(line + ",theta_M,theta_C,theta_F,theta_G\n");
   char buf[32];
+  std::uint64_t first = std::numeric_limits<std::uint64_t>::max();
+  for (const RunResult& r : runs) first = std::min(first, r.seed);
   for (const RunResult& r : runs)
-    for (const PlotRow& p : r.plot) {
+    if (r.seed == first)
+      for (const PlotRow& p : r.plot) {
       line = method_name(r.method) + ',' + std::to_string(r.seed);
       std::snprintf(buf, sizeof buf, ",%.6g", p.t);
       line += buf;
@@ -279,7 +283,41 @@ void write_plot_csv(const std::filesystem::path& file, const std::vector<RunResu
         line += buf;
       }
       out.write(line + '\n');
+      }
+  out.commit();
+}
+
+void write_seed_band_csv(const std::filesystem::path& file, const std::vector<RunResult>& runs) {
+  const Rms columns[] = {Rms::M, Rms::C, Rms::F, Rms::ftilde_avg};
+  std::map<std::uint64_t, const RunResult*> baseline, sslbpinn;
+  for (const RunResult& r : runs) (r.method == core::Method::baseline ? baseline : sslbpinn)[r.seed] = &r;
+  std::vector<std::pair<const RunResult*, const RunResult*>> pairs;
+  for (const auto& [seed, b] : baseline)
+    if (const auto it = sslbpinn.find(seed); it != sslbpinn.end() && it->second->plot.size() == b->plot.size())
+      pairs.emplace_back(b, it->second);
+  AtomicFile out(file);
+  std::string line = "t,seeds";
+  for (Rms c : columns) line += "," + std::string(info(c).name) + "_mean," + std::string(info(c).name) + "_sd";
+  out.write(line + "\n");
+  if (pairs.empty()) {
+    out.commit();
+    return;
+  }
+  char buf[48];
+  std::vector<double> d(pairs.size());
+  for (std::size_t k = 0; k < pairs.front().first->plot.size(); ++k) {
+    std::snprintf(buf, sizeof buf, "%.6g,%zu", pairs.front().first->plot[k].t, pairs.size());
+    line = buf;
+    for (Rms c : columns) {
+      const auto i = static_cast<std::size_t>(c);
+      for (std::size_t s = 0; s < pairs.size(); ++s)
+        d[s] = pairs[s].first->plot[k].norms[i] - pairs[s].second->plot[k].norms[i];
+      const Stats st = stats(d);
+      std::snprintf(buf, sizeof buf, ",%.6g,%.6g", st.mean, pairs.size() > 1 ? st.sd : 0.0);
+      line += buf;
     }
+    out.write(line + '\n');
+  }
   out.commit();
 }
 

@@ -40,8 +40,12 @@ struct Summary {
 // The files are replaced atomically (firmware/output_file.hpp); errors are ConfigError naming them.
 void write_trace_csv(const std::filesystem::path& file, const RunResult& run, const firmware::CsvLayout& layout);
 
-// Block means of every run's norms (one row per block), for plot_results.py.
+// Block means of the norms of the first seed's runs (one row per block), for plot_results.py's
+// time plots.
 void write_plot_csv(const std::filesystem::path& file, const std::vector<RunResult>& runs);
+// Per block, over the seeds both methods ran: mean and sd of baseline - SS-LbPINN of |M - Phi_M|,
+// |C - Phi_C|, |F - Phi_F| and |f~| (averaged qdd); a few hundred KB for any number of seeds.
+void write_seed_band_csv(const std::filesystem::path& file, const std::vector<RunResult>& runs);
 
 void write_summary_json(const std::filesystem::path& file, const Summary& s);
 

@@ -264,7 +264,16 @@ TEST(SimCli, PlotsArePngFiles) {
     ASSERT_GT(png.size(), 1000u) << f;
     EXPECT_EQ(png.substr(1, 3), "PNG") << f;
   }
-  EXPECT_GT(read_all(dir / "plots" / "plot_data.csv").size(), 1000u);
+  // The time plots' data: the first seed's runs only (100 blocks of 10 ms each); the band over seeds.
+  const std::string data = read_all(dir / "plots" / "plot_data.csv");
+  EXPECT_EQ(std::count(data.begin(), data.end(), '\n'), 1 + 2 * 100);
+  EXPECT_EQ(data.find("\nsslbpinn,1,"), std::string::npos);
+  EXPECT_EQ(data.find("\nbaseline,1,"), std::string::npos);
+  EXPECT_NE(data.find("\nbaseline,0,"), std::string::npos);
+  const std::string bands = read_all(dir / "plots" / "plot_seeds.csv");
+  EXPECT_EQ(std::count(bands.begin(), bands.end(), '\n'), 1 + 100);
+  EXPECT_NE(bands.find("\n0.01,2,"), std::string::npos) << bands.substr(0, 200);
+  EXPECT_EQ(read_all(dir / "plots" / "improvement_over_seeds.png").substr(1, 3), "PNG");
 }
 
 TEST(SimCli, ADirectoryGetsOneFilePerRunInside) {
