@@ -49,7 +49,7 @@ std::unique_ptr<ControlLoop> make_control_loop(const FwConfig& config, hal::Join
 #endif
   throw std::invalid_argument("no loop compiled for " + std::to_string(config.joints.size()) +
                               " joints with network width " + std::to_string(shape.width) + ", bias " +
-                              (shape.bias == core::BiasNode::inside ? "inside" : "appended"));
+                              std::string(to_string(shape.bias)));
 }
 
 std::unique_ptr<hal::JointActuators> make_sim_actuators(const FwConfig& config, const hal::Clock& clock,

@@ -447,18 +447,16 @@ void validate(const RuntimeConfig& c, const std::string& source, int joints) {
     if (const core::ConfigIssue issue = core::validate_xi(xi)) bad(source, issue.field, issue.value, issue.allowed);
   const NetworkShape& net = c.controller.network;
   if (!width_compiled(net.width)) bad(source, "network.width", net.width, "7, 16 or 32 (the widths compiled)");
-  if (!shape_compiled(net, joints) && !kOtherShapesBuilt)
-    throw ConfigError(source, net.width != NetworkShape{}.width ? "network.width" : "network.bias",
-                      net.width != NetworkShape{}.width ? std::to_string(net.width)
-                                                        : '"' + std::string(to_string(net.bias)) + '"',
-                      "the paper's shape (width 7, bias \"appended\"): this build has no other "
-                      "(-DSSLBPINN_NETWORK_SHAPES=ON compiles them)");
   if (!shape_compiled(net, joints)) {
     const bool width_differs = net.width != NetworkShape{}.width;
-    throw ConfigError(source, width_differs ? "network.width" : "network.bias",
+    throw ConfigError(
+        source, width_differs ? "network.width" : "network.bias",
         width_differs ? std::to_string(net.width) : '"' + std::string(to_string(net.bias)) + '"',
-        "with " + std::to_string(joints) + " joints only the paper's shape (width 7, bias \"appended\"); widths 7, 16, "
-        "32 with bias \"appended\" or \"inside\" are compiled for " + std::to_string(kShapedJoints) + " joints");
+        kOtherShapesBuilt
+            ? "with " + std::to_string(joints) + " joints only the paper's shape (width 7, bias \"appended\"); widths "
+              "7, 16, 32 with bias \"appended\" or \"inside\" are compiled for " + std::to_string(kShapedJoints) + " joints"
+            : std::string("the paper's shape (width 7, bias \"appended\"): this build has no other "
+                          "(-DSSLBPINN_NETWORK_SHAPES=ON compiles them)"));
   }
   validate_plant(c.plant, source);
 

@@ -1,7 +1,7 @@
 // The sslbpinn-fw configuration file: controller tables of sslbpinn-sim plus loop, bus, joints, safety, telemetry, weights.
 //
 // Tables (every key optional unless noted; firmware/config/fw-*.toml list them all):
-//   [gains] [projection] [options] [plant] [trajectory]   as in controller_toml.hpp (same keys,
+//   [gains] [projection] [options] [network] [plant] [trajectory]   as in controller_toml.hpp (same keys,
 //                 same checks; the default trajectory source here is "hold")
 //   [simulation]  q0 qd0 noise snr_db plant_substeps qdd_average_window literal_typo (the sim
 //                 backend's plant; rate and duration are [loop] rate and --duration here)
