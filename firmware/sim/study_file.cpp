@@ -280,9 +280,9 @@ Study parse_study(std::string_view text, const fs::path& file) {
       if (!n->is_string()) rd.fail("base", label_of(*n), "a configuration file, relative to the study file");
       fs::path p = n->as_string()->get();
       if (p.is_relative()) p = file.parent_path() / p;
-      const std::string text = firmware::read_text_file(p);
-      base = firmware::read_config(text, p.string());
-      id_text += text;
+      const std::string base_text = firmware::read_text_file(p);
+      base = firmware::read_config(base_text, p.string());
+      id_text += base_text;
     }
     id_text += '\x1f';
     if (const toml::node* n = doc.get("config")) {
@@ -374,13 +374,13 @@ Study parse_study(std::string_view text, const fs::path& file) {
     pt.index = p;
     pt.values = odometer;
     const std::string where = name + " at " + s.describe(pt);
-    std::string text = id_text;
+    std::string point_text = id_text;
     firmware::RuntimeConfig cfg = base;
     try {
       for (std::size_t a = 0; a < s.axes.size(); ++a) {
         const StudyAxis& ax = s.axes[a];
         const std::size_t v = odometer[a];
-        text += '\x1f' + ax.texts[v];
+        point_text += '\x1f' + ax.texts[v];
         cfg = ax.keys[0] == kPresetKey ? apply_preset(cfg, ax.labels[v], where) : apply(axis_tables[a][v], where, cfg);
       }
       firmware::validate(cfg, where);
@@ -398,7 +398,7 @@ Study parse_study(std::string_view text, const fs::path& file) {
     } catch (const ConfigError& e) {
       throw StudyError(e.what());
     }
-    pt.id = hash_hex(text);
+    pt.id = hash_hex(point_text);
     pt.config = std::move(cfg);
     s.points.push_back(std::move(pt));
     for (std::size_t a = s.axes.size(); a-- > 0;) {

@@ -145,14 +145,16 @@ TEST_CASE("anchors: the core against its reference forms and the literal step", 
   Ctl::NetM::Cache cache;
   (void)Ctl::NetM::forward(w.M, m.q, cache);
 
-  // Each variant on a fresh copy of the same state, alternated sample by sample.
+  // Each stepping variant advances its own object on the same input (the state moves by a few
+  // 1 ms steps over the samples); the variants alternate sample by sample.
   struct Variant {
     const char* name;
     std::function<double()> run;
     std::vector<double> ns;
   };
   std::vector<Variant> variants;
-  variants.push_back({"core step (SS-LbPINN)", [&] { Ctl c = s.ctl; return c.step(m, d, 1e-3)(0); }, {}});
+  Ctl core_ss = s.ctl;
+  variants.push_back({"core step (SS-LbPINN)", [&] { return core_ss.step(m, d, 1e-3)(0); }, {}});
   variants.push_back({"explicit J_M, J_C, J_F (core reference)", [&] {
                         return Ctl::NetM::weight_jacobian(w.M, m.q)(0, 0) +
                                Ctl::NetC::weight_jacobian(w.C, (Eigen::Vector4d() << m.q, m.qd).finished())(0, 0) +
@@ -160,18 +162,11 @@ TEST_CASE("anchors: the core against its reference forms and the literal step", 
                       }, {}});
   variants.push_back({"explicit dJ_M/dt (core reference)",
                       [&] { return Ctl::NetM::weight_jacobian_dot(w.M, m.q, m.qd, rates.M)(0, 0); }, {}});
-  variants.push_back({"literal step (dynamic size, explicit kron, J and dJ/dt)", [&] {
-                        bench::LiteralController l = lit;
-                        return l.step(m.q, m.qd, d.q, d.qd, d.qdd, 1e-3)(0);
-                      }, {}});
+  variants.push_back({"literal step (dynamic size, explicit kron, J and dJ/dt)",
+                      [&] { return lit.step(m.q, m.qd, d.q, d.qd, d.qdd, 1e-3)(0); }, {}});
   // The core's baseline alongside: the other method's cost on the same state.
   Scene b(core::Method::baseline);
-  variants.push_back({"core step (baseline)", [&] { Ctl c = b.ctl; return c.step(m, d, 1e-3)(0); }, {}});
-  // The copy of the object is part of every sample; time it alone to take it out.
-  variants.push_back({"copy of the core controller (subtracted from the core rows)", [&] {
-                        Ctl c = s.ctl;
-                        return c.ehat();
-                      }, {}});
+  variants.push_back({"core step (baseline)", [&] { return b.ctl.step(m, d, 1e-3)(0); }, {}});
 
   double sink = 0.0;
   const int samples = 2000;
@@ -186,14 +181,11 @@ TEST_CASE("anchors: the core against its reference forms and the literal step", 
     std::sort(ns.begin(), ns.end());
     return ns[static_cast<std::size_t>(f * static_cast<double>(ns.size() - 1))];
   };
-  const double copy = stat(variants.back().ns, 0.5);
-  const double core_step = stat(variants[0].ns, 0.5) - copy;
-  std::printf("%-62s %12s %12s %10s\n", "variant (same state, alternated)", "median [ns]", "p99 [ns]", "/ core");
-  for (std::size_t i = 0; i < variants.size(); ++i) {
-    const bool core_row = i == 0 || i == 4;
-    const double med = stat(variants[i].ns, 0.5) - (core_row ? copy : 0.0);
-    const double p99 = stat(variants[i].ns, 0.99) - (core_row ? copy : 0.0);
-    std::printf("%-62s %12.0f %12.0f %10.1f\n", variants[i].name, med, p99, med / core_step);
+  const double core_step = stat(variants[0].ns, 0.5);
+  std::printf("%-62s %12s %12s %10s\n", "variant (same input, alternated)", "median [ns]", "p99 [ns]", "/ core");
+  for (const Variant& v : variants) {
+    const double med = stat(v.ns, 0.5);
+    std::printf("%-62s %12.0f %12.0f %10.1f\n", v.name, med, stat(v.ns, 0.99), med / core_step);
   }
   CHECK(std::isfinite(sink));
 }

@@ -111,8 +111,8 @@ TEST(ClosedLoop, ThreeLinkArmConverges) {
   EXPECT_LT(r.max_etilde_after1, kBoundEtildeAfter1s);
 }
 
-// Over long runs the paper's laws let the weights drift to the projection bound, after which the
-// torque grows without limit; sigma-modification bounds the drift (docs/math.md, section 7).
+// Over long runs the paper's laws let the weights drift to the projection bound, where the
+// prediction error leaves its band; sigma-modification bounds the drift (docs/math.md, section 7).
 TEST(ClosedLoop, LongRunDriftsToTheBoundWithoutSigmaModificationAndStaysBoundedWithIt) {
   const double duration = 1200.0;
   const Result paper = run<2>(sim::TwoLinkArm{}, core::Method::sslbpinn, 0, 60.0, core::Vec<2>(0.4, -0.3), duration);
@@ -120,10 +120,14 @@ TEST(ClosedLoop, LongRunDriftsToTheBoundWithoutSigmaModificationAndStaysBoundedW
       run<2>(sim::TwoLinkArm{}, core::Method::sslbpinn, 0, 60.0, core::Vec<2>(0.4, -0.3), duration, 1e-3);
   report(paper);
   report(sigma);
-  // The paper's laws: a weight norm reaches the bound, then the loop leaves tracking for good (the
-  // run ends in NaN; the firmware's supervisor stops it at the torque limit first).
+  // The paper's laws: a weight norm reaches the bound (0.9 theta_bar after about 930 s), and riding
+  // it the prediction error leaves its band: max |Etilde| 0.7 to 2.8 over seeds 0-5 where the
+  // bound is reached, against 0.012 without. Whether the loop then diverges for good (NaN, or
+  // the firmware's torque limit) is chaotic: it changes with the seed and with the rounding of
+  // the build, so it is not asserted.
   EXPECT_GT(paper.t_near_bound, 0.0);
-  EXPECT_TRUE(!paper.finite || paper.rms_e_last10 > 10.0 * kBoundRmsELast10) << paper.rms_e_last10;
+  EXPECT_TRUE(!paper.finite || paper.max_theta > 0.999 * 50.0) << paper.max_theta;
+  EXPECT_TRUE(!paper.finite || paper.max_etilde_after1 > 5.0 * kBoundEtildeAfter1s) << paper.max_etilde_after1;
   ASSERT_TRUE(sigma.finite);
   EXPECT_LT(sigma.max_theta, 12.0);
   EXPECT_LT(sigma.t_near_bound, 0.0);

@@ -13,6 +13,7 @@
 
 #include "sslbpinn/core/controller_config.hpp"
 #include "sslbpinn/core/dense_solve.hpp"
+#include "sslbpinn/core/euler_step.hpp"
 #include "sslbpinn/core/projection.hpp"
 #include "sslbpinn/core/tanh_net.hpp"
 #include "sslbpinn/core/types.hpp"
@@ -85,6 +86,8 @@ class Controller {
   // Initial weights; resets Ehat, the previous weight rates and the counters.
   void reset(const Weights& w) noexcept {
     w_.assign(w);
+    norm2_ = {w_.M.squaredNorm(), w_.C.squaredNorm(), w_.F.squaredNorm(), w_.G.squaredNorm()};
+    rate_norm2_M_ = 0.0;
     rate_[0] = Padded{};
     rate_[1] = Padded{};
     cur_ = 0;
@@ -97,6 +100,7 @@ class Controller {
   void set_prediction_state(double ehat, const typename NetM::Theta& thetadot_M_prev) noexcept {
     ehat_ = ehat;
     rate_[cur_].M.template head<kM>() = thetadot_M_prev;
+    rate_norm2_M_ = rate_[cur_].M.squaredNorm();
   }
 
   [[nodiscard]] Weights weights() const noexcept { return w_.unpadded(); }
@@ -106,7 +110,7 @@ class Controller {
   [[nodiscard]] const Counters& counters() const noexcept { return counters_; }
 
   // One tick: returns tau and advances thetahat and Ehat by dt.
-  const VecN& step(const JointState<N>& m, const DesiredSample<N>& d, double dt) noexcept {
+  [[gnu::flatten]] const VecN& step(const JointState<N>& m, const DesiredSample<N>& d, double dt) noexcept {
     const Gains<N>& g = cfg_.gains;
     Diagnostics& D = diag_;
     D.e = m.q - d.q;
@@ -115,9 +119,13 @@ class Controller {
     const VecN a_C = d.qd - g.alpha * D.e;      // Q_C = a_C^T kron I
     const VecN a_M = d.qdd - g.alpha * D.edot;  // Q_M = a_M^T kron I
 
+    const bool ss = cfg_.method == Method::sslbpinn;
+    const bool filter = ss || cfg_.shadow_prediction_error;
+    // The loop-gain monitor splits net M's tangent into its input and weight parts.
+    const bool split = ss && cfg_.algebraic_loop == AlgebraicLoop::previous_tick && cfg_.monitor_loop_gain;
     Vec<2 * N> x_C;
     x_C << m.q, m.qd;
-    forward_nets(m, x_C);
+    forward_nets(m, x_C, split ? TangentM::split : (filter || ss) ? TangentM::input : TangentM::none);
     if (cfg_.gravity_net) {
       D.phi_G = NetG::forward(w_.G, m.q, cache_G_);
     } else {
@@ -130,37 +138,48 @@ class Controller {
 
     // Update laws. u_* = Q_*^T r = vec(r a_*^T); w = (xi kron xi) Etilde.
     D.etilde = -ehat_;
-    const bool ss = cfg_.method == Method::sslbpinn;
-    const bool filter = ss || cfg_.shadow_prediction_error;
     const VecNN u_M = vec_outer(D.r, a_M);
     const VecNN u_C = vec_outer(D.r, a_C);
     const VecNN w = (ss && cfg_.prediction_error_feedback) ? VecNN(xixi_ * D.etilde) : VecNN::Zero();
 
-    if (filter || ss) NetM::tangent(w_.M, cache_M_, m.qd, nullptr, tangent_Mx_);
-    if (ss) {
+    // The reverse sweeps of nets M, C and F run layer by layer together, like the forward passes.
+    // The gains scale the sweeps' seeds (J^T (Gamma u) = Gamma J^T u), not the long rates after.
+    Padded& next = rate_[cur_ ^ 1];
+    const VecNN seed_C = -g.gamma_C * (ss ? VecNN(2.0 * w + u_C) : u_C);
+    const VecN seed_F = -g.gamma_F * D.r;
+    if (split) {
+      const VecNN seed_M = -g.gamma_M * u_M, seed_w = g.gamma_M * w;
+      typename NetM::FusedSplit fm;
+      NetM::fused_split_begin(w_.M, rate_[cur_].M, cache_M_, tangent_Mx_, tangent_H_, seed_M, seed_w, fm, next.M,
+                              hv_);
+      backward_nets(seed_C, seed_F, [&](int k) {
+        NetM::fused_split_layer(w_.M, rate_[cur_].M, cache_M_, tangent_Mx_, tangent_H_, k, fm, next.M, hv_);
+      });
+      // Gamma_M H_w thetadot against thetadot: the loop gain of the previous_tick iteration.
+      const double nv = std::sqrt(rate_norm2_M_);
+      D.loop_gain = nv > 0.0 ? hv_.norm() / nv : 0.0;
+      if (D.loop_gain >= 1.0) ++counters_.loop_not_contracting;
+    } else if (ss) {
       update_M_sslbpinn(m, u_M, w);
-      NetC::jacobian_transpose_times(w_.C, cache_C_, -2.0 * w - u_C, rate_[cur_ ^ 1].C);
+      backward_nets(seed_C, seed_F, [](int) {});
     } else {
-      NetM::jacobian_transpose_times(w_.M, cache_M_, -u_M, rate_[cur_ ^ 1].M);
-      NetC::jacobian_transpose_times(w_.C, cache_C_, -u_C, rate_[cur_ ^ 1].C);
-      rate_[cur_ ^ 1].M *= g.gamma_M;
+      const VecNN seed_M = -g.gamma_M * u_M;
+      typename NetM::Backprop bm;
+      NetM::backprop_begin(w_.M, cache_M_, seed_M, bm, next.M);
+      backward_nets(seed_C, seed_F, [&](int k) { NetM::backprop_layer(w_.M, cache_M_, k, bm, next.M); });
       D.loop_gain = 0.0;
     }
-    rate_[cur_ ^ 1].C *= g.gamma_C;
-    NetF::jacobian_transpose_times(w_.F, cache_F_, -D.r, rate_[cur_ ^ 1].F);
-    rate_[cur_ ^ 1].F *= g.gamma_F;
     if (cfg_.gravity_net) {
-      NetG::jacobian_transpose_times(w_.G, cache_G_, -D.r, rate_[cur_ ^ 1].G);
-      rate_[cur_ ^ 1].G *= g.gamma_G;
+      NetG::jacobian_transpose_times(w_.G, cache_G_, VecN(-g.gamma_G * D.r), next.G);
     } else {
-      rate_[cur_ ^ 1].G.setZero();
+      next.G.setZero();
     }
     if (cfg_.sigma_modification > 0.0) apply_leakage();
     if (!(ss && cfg_.algebraic_loop == AlgebraicLoop::fixed_point))  // already projected there
-      counters_.M.active += project_update(w_.M, rate_[cur_ ^ 1].M, cfg_.bound_M);
-    counters_.C.active += project_update(w_.C, rate_[cur_ ^ 1].C, cfg_.bound_C);
-    counters_.F.active += project_update(w_.F, rate_[cur_ ^ 1].F, cfg_.bound_F);
-    if (cfg_.gravity_net) counters_.G.active += project_update(w_.G, rate_[cur_ ^ 1].G, cfg_.bound_G);
+      counters_.M.active += project_update(w_.M, norm2_.M, next.M, cfg_.bound_M);
+    counters_.C.active += project_update(w_.C, norm2_.C, next.C, cfg_.bound_C);
+    counters_.F.active += project_update(w_.F, norm2_.F, next.F, cfg_.bound_F);
+    if (cfg_.gravity_net) counters_.G.active += project_update(w_.G, norm2_.G, next.G, cfg_.bound_G);
 
     // Prediction-error filter: the -Phi'_M thetadot_M term of mu cancels the weight part of
     // d/dt Phi_M, leaving the input part (dPhi_M/dx) qd.
@@ -177,16 +196,19 @@ class Controller {
 
     // Forward Euler, then the radial clip a discrete step needs. The new rates become the
     // previous ones by flipping the buffer index (no copy).
+    // The step's squared norms serve the clip and the next tick's projection and loop gain.
     cur_ ^= 1;
-    w_.M += dt * rate_[cur_].M;
-    w_.C += dt * rate_[cur_].C;
-    w_.F += dt * rate_[cur_].F;
-    counters_.M.clipped += clip_to_ball(w_.M, cfg_.bound_M);
-    counters_.C.clipped += clip_to_ball(w_.C, cfg_.bound_C);
-    counters_.F.clipped += clip_to_ball(w_.F, cfg_.bound_F);
+    const EulerNorms nM = euler_step(w_.M, rate_[cur_].M, dt);
+    norm2_.M = nM.theta2;
+    rate_norm2_M_ = nM.thetadot2;
+    norm2_.C = euler_step(w_.C, rate_[cur_].C, dt).theta2;
+    norm2_.F = euler_step(w_.F, rate_[cur_].F, dt).theta2;
+    counters_.M.clipped += clip_to_ball(w_.M, norm2_.M, cfg_.bound_M);
+    counters_.C.clipped += clip_to_ball(w_.C, norm2_.C, cfg_.bound_C);
+    counters_.F.clipped += clip_to_ball(w_.F, norm2_.F, cfg_.bound_F);
     if (cfg_.gravity_net) {
-      w_.G += dt * rate_[cur_].G;
-      counters_.G.clipped += clip_to_ball(w_.G, cfg_.bound_G);
+      norm2_.G = euler_step(w_.G, rate_[cur_].G, dt).theta2;
+      counters_.G.clipped += clip_to_ball(w_.G, norm2_.G, cfg_.bound_G);
     }
     ehat_ += dt * D.ehat_dot;
     ++counters_.ticks;
@@ -231,23 +253,9 @@ class Controller {
     const double gm = cfg_.gains.gamma_M;
     Diagnostics& D = diag_;
     switch (cfg_.algebraic_loop) {
-      case AlgebraicLoop::previous_tick: {
-        if (cfg_.monitor_loop_gain) {
-          // The sweep is linear in the tangent: split it into the input part (already computed
-          // for Ehat) and the weight part, whose product H_w thetadot also gives the loop gain.
-          const typename NetM::Input zero_x = NetM::Input::Zero();
-          NetM::tangent(w_.M, cache_M_, zero_x, &rate_[cur_].M, tangent_H_);
-          NetM::fused_adaptation_product(w_.M, nullptr, cache_M_, tangent_Mx_, -u_M, w, rate_[cur_ ^ 1].M);
-          NetM::fused_adaptation_product(w_.M, &rate_[cur_].M, cache_M_, tangent_H_, VecNN::Zero(), w, hv_);
-          rate_[cur_ ^ 1].M += hv_;
-          const double nv = rate_[cur_].M.norm();
-          D.loop_gain = nv > 0.0 ? gm * hv_.norm() / nv : 0.0;
-          if (D.loop_gain >= 1.0) ++counters_.loop_not_contracting;
-        } else {
-          one_step_rate(m, u_M, w);
-          D.loop_gain = 0.0;
-        }
-        rate_[cur_ ^ 1].M *= gm;
+      case AlgebraicLoop::previous_tick: {  // without the monitor (step() runs the monitored sweep)
+        one_step_rate(m, VecNN(gm * u_M), VecNN(gm * w));
+        D.loop_gain = 0.0;
         break;
       }
       case AlgebraicLoop::fixed_point: {
@@ -259,7 +267,7 @@ class Controller {
           NetM::fused_adaptation_product(w_.M, &x, cache_M_, tangent_M_, -u_M, w, rate_[cur_ ^ 1].M);
           rate_[cur_ ^ 1].M *= gm;
           if (cfg_.sigma_modification > 0.0) rate_[cur_ ^ 1].M -= (cfg_.sigma_modification * gm) * w_.M;
-          const bool active = project_update(w_.M, rate_[cur_ ^ 1].M, cfg_.bound_M);
+          const bool active = project_update(w_.M, norm2_.M, rate_[cur_ ^ 1].M, cfg_.bound_M);
           if (i + 1 == cfg_.fixed_point_iterations) counters_.M.active += active;
           const double step_norm = (rate_[cur_ ^ 1].M - x).norm();
           if (last_step >= 0.0 && step_norm > last_step) diverging = true;
@@ -307,6 +315,23 @@ class Controller {
     }
   }
 
+  // The reverse sweeps of nets C and F (seeds u_C and u_F) and, through m_layer(k), net M's, layer
+  // by layer together so that their latency chains overlap.
+  template <typename MLayer>
+  void backward_nets(const VecNN& u_C, const VecN& u_F, MLayer&& m_layer) noexcept {
+    static_assert(NetM::kHidden == NetC::kHidden && NetM::kHidden == NetF::kHidden);
+    Padded& next = rate_[cur_ ^ 1];
+    typename NetC::Backprop bc;
+    typename NetF::Backprop bf;
+    NetC::backprop_begin(w_.C, cache_C_, u_C, bc, next.C);
+    NetF::backprop_begin(w_.F, cache_F_, u_F, bf, next.F);
+    for (int k = Hidden - 1; k >= 0; --k) {
+      m_layer(k);
+      NetC::backprop_layer(w_.C, cache_C_, k, bc, next.C);
+      NetF::backprop_layer(w_.F, cache_F_, k, bf, next.F);
+    }
+  }
+
   // sigma-modification: each rate loses sigma Gamma_i thetahat_i (the padding stays zero).
   void apply_leakage() noexcept {
     const Gains<N>& g = cfg_.gains;
@@ -319,9 +344,14 @@ class Controller {
     if (cfg_.gravity_net) r.G -= (s * g.gamma_G) * w_.G;
   }
 
+  // Which tangent of net M the forward pass carries along.
+  enum class TangentM { none, input, split };
+
   // The M, C and F networks advanced layer by layer together (same hidden shapes): the three
-  // tanh evaluations of a layer are independent, so their latency chains overlap.
-  void forward_nets(const JointState<N>& m, const Vec<2 * N>& x_C) noexcept {
+  // tanh evaluations of a layer are independent, so their latency chains overlap. Net M's tangent
+  // (along (qd, 0), and with the monitor along (0, last tick's thetadot_M) apart) runs beside them
+  // in the tanh latency.
+  void forward_nets(const JointState<N>& m, const Vec<2 * N>& x_C, TangentM tangent) noexcept {
     static_assert(NetM::kPhi == NetC::kPhi && NetM::kPhi == NetF::kPhi);
     cache_M_.x_aug << m.q, 1.0;
     cache_C_.x_aug << x_C, 1.0;
@@ -335,10 +365,20 @@ class Controller {
       NetM::store_activation(h.col(0), cache_M_, j);
       NetC::store_activation(h.col(1), cache_C_, j);
       NetF::store_activation(h.col(2), cache_F_, j);
+      if (tangent == TangentM::split) {
+        NetM::tangent_split_layer(w_.M, cache_M_, m.qd, rate_[cur_].M, tangent_Mx_, tangent_H_, j);
+      } else if (tangent == TangentM::input) {
+        NetM::tangent_layer(w_.M, cache_M_, m.qd, nullptr, tangent_Mx_, j);
+      }
     }
     diag_.phi_M = NetM::output(w_.M, cache_M_);
     diag_.phi_C = NetC::output(w_.C, cache_C_);
     diag_.phi_F = NetF::output(w_.F, cache_F_);
+    if (tangent == TangentM::split) {
+      NetM::tangent_split_output(w_.M, cache_M_, rate_[cur_].M, tangent_Mx_, tangent_H_);
+    } else if (tangent == TangentM::input) {
+      NetM::tangent_output(w_.M, cache_M_, nullptr, tangent_Mx_);
+    }
   }
 
   // rate_[cur_ ^ 1].M = (d/dt Phi'_M along (qd, last tick's thetadot_M))^T w - Phi'_M^T u, unscaled.
@@ -374,6 +414,11 @@ class Controller {
   // Double buffer of weight derivatives: rate_[cur_] is the last tick's (the algebraic loop's
   // previous value), rate_[cur_ ^ 1] the one being computed.
   Padded rate_[2]{};
+  // |thetahat_i|^2, kept from the last clip for the projection.
+  struct SquaredNorms {
+    double M = 0.0, C = 0.0, F = 0.0, G = 0.0;
+  } norm2_{};
+  double rate_norm2_M_ = 0.0;  // |rate_[cur_].M|^2, for the loop gain
   int cur_ = 0;
   double ehat_ = 0.0;
   double s_ = 1.0;

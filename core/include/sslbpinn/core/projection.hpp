@@ -34,12 +34,35 @@ inline bool project_update(const Eigen::MatrixBase<Th>& theta, Eigen::MatrixBase
   return true;
 }
 
+// The same with |theta|^2 known (n2): the dot product is formed only where the operator can act.
+template <typename Th, typename Tau>
+inline bool project_update(const Eigen::MatrixBase<Th>& theta, double n2, Eigen::MatrixBase<Tau>& tau,
+                           const ProjectionBound& b) noexcept {
+  const double t0 = (1.0 - b.margin) * b.theta_bar;
+  const double p = (n2 - t0 * t0) / (b.theta_bar * b.theta_bar - t0 * t0);
+  if (p <= 0.0) return false;
+  const double dot = theta.dot(tau);
+  if (dot <= 0.0) return false;
+  tau -= (std::min(1.0, p) * dot / n2) * theta;
+  return true;
+}
+
 // A discrete-time step can creep past the bound: pull theta back radially. Returns whether it did.
 template <typename Th>
 inline bool clip_to_ball(Eigen::MatrixBase<Th>& theta, const ProjectionBound& b) noexcept {
   const double n = theta.norm();
   if (n <= b.theta_bar) return false;
   theta *= b.theta_bar / n;
+  return true;
+}
+
+// The same with |theta|^2 known (n2), which it updates when it clips.
+template <typename Th>
+inline bool clip_to_ball(Eigen::MatrixBase<Th>& theta, double& n2, const ProjectionBound& b) noexcept {
+  const double n = std::sqrt(n2);
+  if (n <= b.theta_bar) return false;
+  theta *= b.theta_bar / n;
+  n2 = theta.squaredNorm();
   return true;
 }
 

@@ -103,10 +103,10 @@ class TanhNet {
     Pre z = first(theta).transpose() * c.x_aug;
     activate(z, c, 0);
     for (int j = 1; j < Hidden; ++j) {
-      z.noalias() = middle(theta, j).transpose() * c.phi.col(j - 1);
+      middle_transposed_times(theta, j, c.phi.col(j - 1), z);
       activate(z, c, j);
     }
-    c.y.noalias() = last(theta).transpose() * c.phi.col(Hidden - 1);
+    last_transposed_times(theta, c.phi.col(Hidden - 1), c.y);
     return c.y;
   }
 
@@ -125,7 +125,8 @@ class TanhNet {
     if (j == 0) {
       z.template head<Width>() = first(theta).transpose() * c.x_aug;
     } else {
-      z.template head<Width>() = middle(theta, j).transpose() * c.phi.col(j - 1);
+      auto head = z.template head<Width>();
+      middle_transposed_times(theta, j, c.phi.col(j - 1), head);
     }
     z.template tail<kPhi - Width>().setZero();
     return z;
@@ -138,7 +139,7 @@ class TanhNet {
   }
   template <typename TV>
   static const Output& output(const TV& theta, Cache& c) noexcept {
-    c.y.noalias() = last(theta).transpose() * c.phi.col(Hidden - 1);
+    last_transposed_times(theta, c.phi.col(Hidden - 1), c.y);
     return c.y;
   }
 
@@ -147,35 +148,121 @@ class TanhNet {
   template <typename TV>
   static void tangent(const TV& theta, const Cache& c, const Input& xdot,
                       const std::type_identity_t<TV>* thetadot, Tangent& t) noexcept {
-    t.x_aug << xdot, 0.0;
-    Pre zdot = first(theta).transpose() * t.x_aug;
-    if (thetadot != nullptr) zdot.noalias() += first(*thetadot).transpose() * c.x_aug;
-    tangent_activate(zdot, c, t, 0);
-    for (int j = 1; j < Hidden; ++j) {
-      zdot.noalias() = middle(theta, j).transpose() * t.phi.col(j - 1);
-      if (thetadot != nullptr) zdot.noalias() += middle(*thetadot, j).transpose() * c.phi.col(j - 1);
-      tangent_activate(zdot, c, t, j);
+    for (int j = 0; j < Hidden; ++j) tangent_layer(theta, c, xdot, thetadot, t, j);
+    tangent_output(theta, c, thetadot, t);
+  }
+  // The same a layer at a time: layer j needs the forward pass's layer j in c (j = 0 .. Hidden - 1),
+  // then the output.
+  template <typename TV>
+  static void tangent_layer(const TV& theta, const Cache& c, const Input& xdot,
+                            const std::type_identity_t<TV>* thetadot, Tangent& t, int j) noexcept {
+    Pre zdot;
+    if (j == 0) {
+      t.x_aug.template head<In>() = xdot;
+      t.x_aug(In) = 0.0;
+      zdot.noalias() = first(theta).transpose() * t.x_aug;
+      if (thetadot != nullptr) zdot.noalias() += first(*thetadot).transpose() * c.x_aug;
+    } else {
+      middle_transposed_times(theta, j, t.phi.col(j - 1), zdot);
+      if (thetadot != nullptr) {
+        Pre part;
+        middle_transposed_times(*thetadot, j, c.phi.col(j - 1), part);
+        zdot += part;
+      }
     }
-    t.y.noalias() = last(theta).transpose() * t.phi.col(Hidden - 1);
-    if (thetadot != nullptr) t.y.noalias() += last(*thetadot).transpose() * c.phi.col(Hidden - 1);
+    tangent_activate(zdot, c, t, j);
+  }
+  template <typename TV>
+  static void tangent_output(const TV& theta, const Cache& c, const std::type_identity_t<TV>* thetadot,
+                             Tangent& t) noexcept {
+    last_transposed_times(theta, t.phi.col(Hidden - 1), t.y);
+    if (thetadot != nullptr) {
+      Output y_part;
+      last_transposed_times(*thetadot, c.phi.col(Hidden - 1), y_part);
+      t.y += y_part;
+    }
+  }
+
+  // The two parts of the tangent along (xdot, thetadot) in one forward sweep: tx along (xdot, 0),
+  // whose output is (dPhi/dx) xdot, and tw along (0, thetadot), whose output is J thetadot. Their
+  // sum is tangent(theta, c, xdot, &thetadot); the loop-gain monitor needs them apart.
+  template <typename TV>
+  static void tangent_split(const TV& theta, const Cache& c, const Input& xdot, const TV& thetadot,
+                            Tangent& tx, Tangent& tw) noexcept {
+    for (int j = 0; j < Hidden; ++j) tangent_split_layer(theta, c, xdot, thetadot, tx, tw, j);
+    tangent_split_output(theta, c, thetadot, tx, tw);
+  }
+  // The same a layer at a time, so that a caller can run it beside other sweeps: layer j needs the
+  // forward pass's layer j in c (j = 0, 1, ..., Hidden - 1), then the output.
+  template <typename TV>
+  static void tangent_split_layer(const TV& theta, const Cache& c, const Input& xdot, const TV& thetadot,
+                                  Tangent& tx, Tangent& tw, int j) noexcept {
+    Pre zx, zw;
+    if (j == 0) {
+      tx.x_aug.template head<In>() = xdot;
+      tx.x_aug(In) = 0.0;
+      tw.x_aug.setZero();
+      zx.noalias() = first(theta).transpose() * tx.x_aug;
+      zw.noalias() = first(thetadot).transpose() * c.x_aug;
+    } else {
+      Pre part;
+      middle_transposed_times(theta, j, tx.phi.col(j - 1), zx);
+      middle_transposed_times(theta, j, tw.phi.col(j - 1), zw);
+      middle_transposed_times(thetadot, j, c.phi.col(j - 1), part);
+      zw += part;
+    }
+    split_activate(zx, zw, c, tx, tw, j);
+  }
+  template <typename TV>
+  static void tangent_split_output(const TV& theta, const Cache& c, const TV& thetadot, Tangent& tx,
+                                   Tangent& tw) noexcept {
+    last_transposed_times(theta, tx.phi.col(Hidden - 1), tx.y);
+    last_transposed_times(theta, tw.phi.col(Hidden - 1), tw.y);
+    Output y_part;
+    last_transposed_times(thetadot, c.phi.col(Hidden - 1), y_part);
+    tw.y += y_part;
   }
 
   // ---- fast products ----
+
+  // z = v_j^T x (a middle layer, j >= 1) and y = v_K^T x.
+  template <typename TV, typename X, typename Z>
+  static void middle_transposed_times(const TV& theta, int j, const X& x, Z& z) noexcept {
+    z.noalias() = middle(theta, j).transpose() * x;
+  }
+  template <typename TV, typename X, typename Y>
+  static void last_transposed_times(const TV& theta, const X& x, Y& y) noexcept {
+    y.noalias() = last(theta).transpose() * x;
+  }
 
   // grad = J^T u (ordinary backprop), written block by block into grad.
   template <typename TV, typename GV>
   static void jacobian_transpose_times(const TV& theta, const Cache& c, const Output& u,
                                        GV& grad) noexcept {
-    last(grad).noalias() = c.phi.col(Hidden - 1) * u.transpose();
-    Phi g = last(theta) * u;
+    Backprop b;
+    backprop_begin(theta, c, u, b, grad);
+    for (int k = Hidden - 1; k >= 0; --k) backprop_layer(theta, c, k, b, grad);
+  }
+  // The same a layer at a time (k = Hidden - 1 down to 0 after begin), so that a caller can run
+  // several networks' sweeps side by side.
+  struct Backprop {
+    Phi g;  // v_{k+1} e_{k+1}: the error arriving at layer k's output
     Pre e;
-    for (int j = Hidden - 1; j >= 1; --j) {
-      backprop_units(g, c, j, e);
-      middle(grad, j).noalias() = c.phi.col(j - 1) * e.transpose();
-      g.noalias() = middle(theta, j) * e;
+  };
+  template <typename TV, typename GV>
+  static void backprop_begin(const TV& theta, const Cache& c, const Output& u, Backprop& b, GV& grad) noexcept {
+    last(grad).noalias() = c.phi.col(Hidden - 1) * u.transpose();
+    b.g.noalias() = last(theta) * u;
+  }
+  template <typename TV, typename GV>
+  static void backprop_layer(const TV& theta, const Cache& c, int k, Backprop& b, GV& grad) noexcept {
+    backprop_units(b.g, c, k, b.e);
+    if (k == 0) {
+      first(grad).noalias() = c.x_aug * b.e.transpose();
+    } else {
+      middle(grad, k).noalias() = c.phi.col(k - 1) * b.e.transpose();
+      b.g.noalias() = middle(theta, k) * b.e;
     }
-    backprop_units(g, c, 0, e);
-    first(grad).noalias() = c.x_aug * e.transpose();
   }
 
   // grad = J^T u + (dJ/dt)^T w, dJ/dt along the tangent t (computed by tangent()).
@@ -219,6 +306,69 @@ class TanhNet {
         gdot.noalias() = middle(theta, k) * ew_dot;
         if (thetadot != nullptr) gdot.noalias() += middle(*thetadot, k) * e.col(1);
       }
+    }
+  }
+
+  // The fused product along tx + tw (tangent_split's two parts), grad = J^T u + (dJ/dt)^T w, and
+  // from the same reverse sweep the weight part's alone, hv = (dJ/dt along tw)^T w, which is
+  // H_w thetadot. The backprop of w is common to both and runs once.
+  template <typename TV, typename GV>
+  static void fused_adaptation_product_split(const TV& theta, const TV& thetadot, const Cache& c,
+                                             const Tangent& tx, const Tangent& tw, const Output& u,
+                                             const Output& w, GV& grad, GV& hv) noexcept {
+    FusedSplit f;
+    fused_split_begin(theta, thetadot, c, tx, tw, u, w, f, grad, hv);
+    for (int k = Hidden - 1; k >= 0; --k) fused_split_layer(theta, thetadot, c, tx, tw, k, f, grad, hv);
+  }
+  // The same a layer at a time (k = Hidden - 1 down to 0 after begin).
+  struct FusedSplit {
+    Eigen::Matrix<double, kPhi, 2> g;  // [v e^u, v e^w] arriving at layer k's output
+    Phi gdot_x, gdot_w;                // v edot^w along tx; vdot e^w + v edot^w along tw
+    Eigen::Matrix<double, Width, 2> e;  // [e^u, e^w]
+    Pre ew_dot_x, ew_dot_w;
+  };
+  template <typename TV, typename GV>
+  static void fused_split_begin(const TV& theta, const TV& thetadot, const Cache& c, const Tangent& tx,
+                                const Tangent& tw, const Output& u, const Output& w, FusedSplit& f, GV& grad,
+                                GV& hv) noexcept {
+    last(hv).noalias() = tw.phi.col(Hidden - 1) * w.transpose();
+    last(grad).noalias() = c.phi.col(Hidden - 1) * u.transpose() + tx.phi.col(Hidden - 1) * w.transpose();
+    last(grad) += last(hv);
+    Eigen::Matrix<double, Out, 2> seed;
+    seed << u, w;
+    f.g.noalias() = last(theta) * seed;
+    f.gdot_x.setZero();
+    f.gdot_w.noalias() = last(thetadot) * w;
+  }
+  template <typename TV, typename GV>
+  static void fused_split_layer(const TV& theta, const TV& thetadot, const Cache& c, const Tangent& tx,
+                                const Tangent& tw, int k, FusedSplit& f, GV& grad, GV& hv) noexcept {
+    // e = D g;  edot^w = Ddot g^w + D gdot,  Ddot = -2 h hdot.
+    const auto d = c.dtanh.col(k).array();
+    const auto h = c.phi.col(k).template head<kUnits>().array();
+    const auto gw = f.g.col(1).template head<kUnits>().array();
+    f.e.setZero();
+    f.ew_dot_x.setZero();
+    f.ew_dot_w.setZero();
+    f.e.template topRows<kUnits>() = (f.g.template topRows<kUnits>().array().colwise() * d).matrix();
+    f.ew_dot_x.template head<kUnits>() =
+        (-2.0 * h * tx.phi.col(k).template head<kUnits>().array() * gw + d * f.gdot_x.template head<kUnits>().array())
+            .matrix();
+    f.ew_dot_w.template head<kUnits>() =
+        (-2.0 * h * tw.phi.col(k).template head<kUnits>().array() * gw + d * f.gdot_w.template head<kUnits>().array())
+            .matrix();
+    const Pre eu_plus = f.e.col(0) + f.ew_dot_x;
+    if (k == 0) {  // tw.x_aug = 0
+      first(hv).noalias() = c.x_aug * f.ew_dot_w.transpose();
+      first(grad).noalias() = c.x_aug * (eu_plus + f.ew_dot_w).transpose() + tx.x_aug * f.e.col(1).transpose();
+    } else {
+      middle(hv, k).noalias() = c.phi.col(k - 1) * f.ew_dot_w.transpose() + tw.phi.col(k - 1) * f.e.col(1).transpose();
+      middle(grad, k).noalias() = c.phi.col(k - 1) * (eu_plus + f.ew_dot_w).transpose() +
+                                  (tx.phi.col(k - 1) + tw.phi.col(k - 1)) * f.e.col(1).transpose();
+      f.g.noalias() = middle(theta, k) * f.e;
+      f.gdot_x.noalias() = middle(theta, k) * f.ew_dot_x;
+      f.gdot_w.noalias() = middle(theta, k) * f.ew_dot_w;
+      f.gdot_w.noalias() += middle(thetadot, k) * f.e.col(1);
     }
   }
 
@@ -298,6 +448,15 @@ class TanhNet {
     t.phi.col(j).template head<kUnits>() =
         (c.dtanh.col(j).array() * zdot.template head<kUnits>().array()).matrix();
     t.phi(kUnits, j) = 0.0;
+  }
+
+  static void split_activate(const Pre& zx, const Pre& zw, const Cache& c, Tangent& tx, Tangent& tw,
+                             int j) noexcept {
+    const auto d = c.dtanh.col(j).array();
+    tx.phi.col(j).template head<kUnits>() = (d * zx.template head<kUnits>().array()).matrix();
+    tw.phi.col(j).template head<kUnits>() = (d * zw.template head<kUnits>().array()).matrix();
+    tx.phi(kUnits, j) = 0.0;
+    tw.phi(kUnits, j) = 0.0;
   }
 
   template <typename G>
