@@ -1,8 +1,10 @@
 // Projection: the norm bound holds over long random runs; inside the ball it changes nothing.
+#include <cmath>
 #include <random>
 
 #include <gtest/gtest.h>
 
+#include "sslbpinn/core/euler_step.hpp"
 #include "sslbpinn/core/projection.hpp"
 
 namespace {
@@ -77,3 +79,27 @@ TEST(Projection, NormBoundHoldsOverLongRandomRuns) {
 }
 
 }  // namespace
+
+// The one-pass Euler step against Eigen's separate passes, on a padded size (the packet loop, with
+// its blocked part and its tail) and on an odd one (the fallback).
+template <int K>
+void check_euler_step() {
+  Eigen::Matrix<double, K, 1> w, r;
+  for (int i = 0; i < K; ++i) {
+    w(i) = std::sin(0.7 * i + 0.3);
+    r(i) = std::cos(1.3 * i) * (i % 3 == 0 ? -2.0 : 0.5);
+  }
+  const Eigen::Matrix<double, K, 1> expected = w + 1e-3 * r;
+  const double r2 = r.squaredNorm();
+  const sslbpinn::core::EulerNorms n = sslbpinn::core::euler_step(w, r, 1e-3);
+  EXPECT_LT((w - expected).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_NEAR(n.theta2, expected.squaredNorm(), 1e-13 * expected.squaredNorm());
+  EXPECT_NEAR(n.thetadot2, r2, 1e-13 * r2);
+}
+
+TEST(EulerStep, OnePassAgreesWithSeparatePasses) {
+  check_euler_step<168>();
+  check_euler_step<8>();
+  check_euler_step<40>();
+  check_euler_step<165>();
+}

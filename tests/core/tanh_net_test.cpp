@@ -108,6 +108,47 @@ void check_fast_products(unsigned seed) {
   EXPECT_LT((t.y - ty).cwiseAbs().maxCoeff() / ty.cwiseAbs().maxCoeff(), 1e-14);
 }
 
+// The monitor's split: the two tangents sum to the whole one, and the split sweep's grad and hv
+// are the fused products along the sum and along the weight part (with u = 0), against the
+// explicit dJ/dt.
+template <typename Net>
+void check_split_products(unsigned seed) {
+  const Sample<Net> s = draw<Net>(seed);
+  std::mt19937 rng(seed + 100);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  typename Net::Output a, b;
+  for (Eigen::Index i = 0; i < a.size(); ++i) {
+    a(i) = u(rng);
+    b(i) = u(rng);
+  }
+  typename Net::Cache c;
+  Net::forward(s.theta, s.x, c);
+  typename Net::Tangent t, tx, tw;
+  Net::tangent(s.theta, c, s.xdot, &s.thetadot, t);
+  Net::tangent_split(s.theta, c, s.xdot, s.thetadot, tx, tw);
+  const auto rel = [](const auto& v, const auto& ref) { return (v - ref).cwiseAbs().maxCoeff() / ref.cwiseAbs().maxCoeff(); };
+  EXPECT_LT(rel(tx.phi + tw.phi, t.phi), 1e-14);
+  EXPECT_LT(rel(tx.y + tw.y, t.y), 1e-14);
+  const typename Net::Output jx = Net::input_jacobian(s.theta, s.x) * s.xdot;
+  EXPECT_LT(rel(tx.y, jx), 1e-14);
+  EXPECT_LT(rel(tw.y, typename Net::Output(Net::weight_jacobian(s.theta, s.x) * s.thetadot)), 1e-14);
+
+  typename Net::Theta grad, hv;
+  Net::fused_adaptation_product_split(s.theta, s.thetadot, c, tx, tw, a, b, grad, hv);
+  const typename Net::Theta ref_grad = Net::weight_jacobian(s.theta, s.x).transpose() * a +
+                                       Net::weight_jacobian_dot(s.theta, s.x, s.xdot, s.thetadot).transpose() * b;
+  const typename Net::Input zero = Net::Input::Zero();
+  const typename Net::Theta ref_hv = Net::weight_jacobian_dot(s.theta, s.x, zero, s.thetadot).transpose() * b;
+  EXPECT_LT(rel(grad, ref_grad), 1e-14);
+  EXPECT_LT(rel(hv, ref_hv), 1e-14);
+}
+
+TEST(TanhNetFastProducts, SplitTangentsAndSweepNetM) { check_split_products<TanhNet<2, 4>>(31); }
+TEST(TanhNetFastProducts, SplitTangentsAndSweepWideNet) { check_split_products<TanhNet<3, 9, 16>>(32); }
+TEST(TanhNetFastProducts, SplitTangentsAndSweepBiasInside) {
+  check_split_products<TanhNet<2, 4, 7, 3, BiasNode::inside>>(33);
+}
+
 TEST(TanhNetFastProducts, AgreeWithExplicitFormNetM) { check_fast_products<TanhNet<2, 4>>(11); }
 TEST(TanhNetFastProducts, AgreeWithExplicitFormNetC) { check_fast_products<TanhNet<4, 4>>(12); }
 TEST(TanhNetFastProducts, AgreeWithExplicitFormNetF) { check_fast_products<TanhNet<2, 2>>(13); }
