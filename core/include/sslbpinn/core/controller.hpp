@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The SS-LbPINN adaptive controller (and its baseline): control law, prediction error, update laws
 // (docs/math.md, sections 3 and 4).
 //
@@ -110,7 +111,25 @@ class Controller {
   [[nodiscard]] const Counters& counters() const noexcept { return counters_; }
 
   // One tick: returns tau and advances thetahat and Ehat by dt.
-  [[gnu::flatten]] const VecN& step(const JointState<N>& m, const DesiredSample<N>& d, double dt) noexcept {
+  //
+  // For narrow nets the tick is one flattened function: with every product inlined the compiler
+  // keeps Eigen's small fixed-size products in registers (out of line they cost half the tick).
+  // Wider nets are bound by arithmetic, and flattening them only multiplies the compile time.
+  const VecN& step(const JointState<N>& m, const DesiredSample<N>& d, double dt) noexcept {
+    if constexpr (Width <= 8) {
+      return step_flattened(m, d, dt);
+    } else {
+      return step_body(m, d, dt);
+    }
+  }
+
+ private:
+  [[gnu::flatten]] const VecN& step_flattened(const JointState<N>& m, const DesiredSample<N>& d,
+                                              double dt) noexcept {
+    return step_body(m, d, dt);
+  }
+
+  const VecN& step_body(const JointState<N>& m, const DesiredSample<N>& d, double dt) noexcept {
     const Gains<N>& g = cfg_.gains;
     Diagnostics& D = diag_;
     D.e = m.q - d.q;
