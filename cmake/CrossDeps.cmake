@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Dependencies of a cross build (included by the top-level CMakeLists.txt when
 # CMAKE_CROSSCOMPILING). Debian ships the header-only libraries (Eigen, toml++, CLI11,
 # nlohmann-json, Boost) for the build machine only, in /usr/include; the toolchain files let CMake find

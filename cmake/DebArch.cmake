@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # SSLBPINN_DEB_ARCH: the Debian architecture of the target (empty if unknown).
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64)$")
   set(SSLBPINN_DEB_ARCH arm64)

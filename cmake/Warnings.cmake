@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Project-wide warning set, applied per target with sslbpinn_warnings(<target>).
 function(sslbpinn_warnings target)
   target_compile_options(${target} PRIVATE

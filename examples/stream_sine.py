@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Stream a sine on every joint to sslbpinn-fw and print the arm's state as it comes back.
 
 The runtime's configuration needs [trajectory] source = "stream" with udp = the --address here,

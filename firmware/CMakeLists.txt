@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # firmware: the runtime layer. Configuration, weight and output files (sslbpinn_config), the simulation
 # program sslbpinn-sim and the real-time runtime sslbpinn-fw (sslbpinn_fw + fw/main.cpp).
 find_package(nlohmann_json REQUIRED)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # hal: bus/actuator/clock interfaces, the SocketCAN driver, motor protocol codecs, the drive groups
 # (MitDrives, OdriveDrives) and CanArm.
 add_library(sslbpinn_hal STATIC

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # sim_hal: simulated arms behind the same interfaces as the hardware (in process, and on CAN).
 add_library(sslbpinn_sim_hal INTERFACE)
 add_library(sslbpinn::sim_hal ALIAS sslbpinn_sim_hal)

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """The figure of an sslbpinn-sim study: SS-LbPINN's improvement over the baseline against one axis.
 
 Usage: plot_study.py STATISTICS_CSV OUT_PNG --x AXIS [--metrics C,F] [--title TEXT] [--log-x]

@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # The rate study as a Slurm job array: one shard per task, each on the cores Slurm gives it.
 #   jobid=$(sbatch --parsable studies/rate.slurm)
 #   sbatch --dependency=afterok:$jobid --wrap "sslbpinn-sim merge studies/rate.toml --out rate --plots"

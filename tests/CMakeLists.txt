@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Unit, closed-loop and HIL tests (GoogleTest, run by ctest) and the Catch2 benchmarks.
 if(CMAKE_CROSSCOMPILING)
   # Debian's libgtest-dev has libraries for the build machine only: build GoogleTest for the
@@ -24,6 +25,10 @@ include(GoogleTest)
 # The executables of the tests labelled threads (they run more than one thread): what the tsan
 # preset builds.
 add_custom_target(threaded_tests)
+
+# The license identifier in every source file.
+add_test(NAME license.spdx_headers COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_spdx.cmake)
+set_tests_properties(license.spdx_headers PROPERTIES LABELS unit)
 
 # sslbpinn_add_test(<name> SOURCES ... [LIBS ...] [LABELS ...] [TIMEOUT s])
 # One GoogleTest executable; each TEST becomes its own ctest entry with the given labels

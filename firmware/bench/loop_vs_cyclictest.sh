@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Wake-up latency of sslbpinn-fw (--bus sim) against cyclictest on this machine: both pinned to the
 # same CPU at the same SCHED_FIFO priority and period, run alternately (cyclictest, firmware,
 # cyclictest, firmware, ...) so slow drifts of a shared or virtual machine fall on both alike.

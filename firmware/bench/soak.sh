@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Soak test of sslbpinn-fw at 1 kHz (not run in CI): DURATION seconds on the in-process plant
 # (--bus sim), then, where the kernel has vcan (ip link add ... type vcan works: root and the vcan
 # module), DURATION seconds against sslbpinn-plant on a vcan interface of its own (MIT drives,

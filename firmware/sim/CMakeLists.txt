@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # sslbpinn-sim: the paper's simulation over many seeds, and studies over configuration keys
 # (library for the tests, thin executable).
 if(NOT TARGET Boost::headers)  # a cross build defines it (cmake/CrossDeps.cmake)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The sslbpinn-sim command line: parses the flags, runs the (method, seed) runs on a thread
 // pool and writes the table, the summary, the traces, the weights and the plots.
 #pragma once

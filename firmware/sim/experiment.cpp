@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A simulation run: the firmware's loop on a virtual clock, its records into the run metrics.
 #include "experiment.hpp"
 

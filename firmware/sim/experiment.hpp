@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // One closed-loop run of a simulation for one (method, seed): the metrics and, on request, the
 // per-tick records and a decimated trace for plots.
 //

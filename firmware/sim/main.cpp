@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // sslbpinn-sim: the paper's two-link simulation, SS-LbPINN against the baseline, over many seeds.
 #include <iostream>
 #include <string>

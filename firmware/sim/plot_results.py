@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """Plots of an sslbpinn-sim run in the manner of the paper's figures.
 
 Usage: plot_results.py PLOT_DATA_CSV OUT_DIR [--preset NAME]

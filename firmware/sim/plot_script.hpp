@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Running the plot scripts (matplotlib) that sit beside sslbpinn-sim: found in the source tree, or
 // under <prefix>/share/sslbpinn for an installed binary; checked before the first run.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What a set of runs produces: the printed table, the summary JSON, per-run CSV traces and the
 // decimated CSV the plot script reads.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The thread pool of sslbpinn-sim's runs and of a study's: indices 0..count-1 handed out in order,
 // one at a time, to `threads` workers.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The --seeds argument: "N" (seeds 0..N-1), "a-b" (inclusive range) or a list "0,3,7-9".
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // t intervals from Boost.Math's Student t quantile; the signed-rank null distribution counted exactly.
 #include "statistics.hpp"
 

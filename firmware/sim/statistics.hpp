@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Statistics of paired runs: SS-LbPINN and the baseline from the same seed (the same initial
 // weights and noise), compared seed by seed (docs/studies.md, "Statistics").
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Reading a study file and building its grid (toml++ for the file, the configuration's own parser
 // for every value, so a study accepts exactly the keys and values a configuration file does).
 #include "study_file.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A study file: a base configuration, axes over any of its keys, seeds and methods; the grid of
 // points it spans, each point's configuration built and checked before any run
 // (docs/studies.md, "The study file").

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The statistics of a study's results: for each point and metric, the two methods compared over
 // paired seeds (statistics.hpp); written to statistics.csv and printed as a table.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The results CSV: fields quoted where they hold a comma or a quote (RFC 4180), numbers in the
 // shortest text that reads back as the same double.
 #include "study_results.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The results file of a study: one CSV row per finished run (its point, seed, method, the axes'
 // values and every metric of the run), appended as runs finish and put in the study's order at
 // the end. Rows are read back exactly (numbers in their shortest round-trip form), so a resumed or

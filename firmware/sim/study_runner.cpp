@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The study's thread pool, its resume and shards, and the end of a study or a merge.
 #include "study_runner.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // sslbpinn-sim study and sslbpinn-sim merge: the grid's runs on a thread pool, appended to the
 // results file as they finish (a stopped study resumes), shards, and the statistics and plots at
 // the end (docs/studies.md).

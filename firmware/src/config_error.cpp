@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // ConfigError's message: "<file>: <key> = <value>; allowed: <allowed>".
 #include "sslbpinn/firmware/config_error.hpp"
 

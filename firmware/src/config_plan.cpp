@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The start plan of a configuration (see config_plan.hpp).
 #include "sslbpinn/firmware/config_plan.hpp"
 

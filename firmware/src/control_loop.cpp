@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The dispatch on the number of joints (see control_loop.hpp); each N lives in its own
 // translation unit (control_loop_n.cpp.in, control_loop_impl.hpp).
 #include "sslbpinn/firmware/control_loop.hpp"

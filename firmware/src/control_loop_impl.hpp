@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // ControlLoopN<N, Bias, Width>: the loop of control_loop.hpp for N joints and networks of that shape.
 // Included by the generated translation units only (control_loop_n.cpp.in for the paper's shape and
 // each N, control_loop_shape.cpp.in for the other shapes), so each compiles once and in parallel.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Parses the [gains], [projection], [options], [plant] and [simulation] tables (see the header).
 #include "sslbpinn/firmware/controller_toml.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Cubic splines: the rest-to-rest spline with two free knots, the periodic spline, and the
 // extreme values of a piece.
 #include "cubic_spline.hpp"

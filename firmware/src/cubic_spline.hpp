@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Cubic splines of the csv trajectory (docs/trajectories.md): C2 interpolants of one joint's
 // positions over shared knots, either at rest at both ends or periodic, and the extreme values of
 // one cubic piece for the limit checks.

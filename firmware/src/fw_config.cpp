@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Parses and validates the sslbpinn-fw configuration file (see fw_config.hpp).
 #include "sslbpinn/firmware/fw_config.hpp"
 

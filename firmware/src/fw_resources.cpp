@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // sslbpinn-fw's outputs and bus, checked and locked before the run (see fw_resources.hpp).
 #include "sslbpinn/firmware/fw_resources.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Joint limits against what the MIT drives can measure and command (see joint_limits.hpp).
 #include "sslbpinn/firmware/joint_limits.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Output paths checked and locked before a run; files replaced by temp file + fsync + rename (see output_file.hpp).
 #include "sslbpinn/firmware/output_file.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Locks as listening abstract AF_UNIX sockets; the holder is found with SO_PEERCRED (see process_lock.hpp).
 #include "sslbpinn/firmware/process_lock.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // mlockall, prefaulted stack and heap, SCHED_FIFO, CPU affinity and /dev/cpu_dma_latency (see rt_setup.hpp).
 #include "sslbpinn/firmware/rt_setup.hpp"
 

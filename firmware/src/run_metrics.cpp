@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // RMS accumulation, the trailing-window mean of qdd and the across-seed statistics.
 #include "sslbpinn/firmware/run_metrics.hpp"
 

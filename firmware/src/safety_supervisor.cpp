@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The safety supervisor's transitions and checks (see safety_supervisor.hpp).
 #include "sslbpinn/firmware/safety_supervisor.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Quintic segments and the shortest one within velocity and acceleration limits.
 #include "sslbpinn/firmware/setpoint.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The set-point stream: datagram parsing, the receiver thread and the trajectory that plays the
 // set-points (setpoint_stream.hpp, docs/live-link.md).
 #include "sslbpinn/firmware/setpoint_stream.hpp"

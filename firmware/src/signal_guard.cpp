@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Signal roles and their handlers (see signal_guard.hpp).
 //
 // Everything a handler touches is static storage written before the handler can see it: the

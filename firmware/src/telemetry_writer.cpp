@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Telemetry: the drain thread (rings, transitions, status line, CSV rows) and the CSV writer thread (see telemetry_writer.hpp).
 #include "sslbpinn/firmware/telemetry_writer.hpp"
 

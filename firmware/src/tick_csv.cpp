@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The per-tick CSV columns and rows (see tick_csv.hpp).
 #include "sslbpinn/firmware/tick_csv.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // TOML reading helpers shared by the configuration parsers (controller_toml.cpp, fw_config.cpp,
 // weights_file.cpp).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The trajectory sources of [trajectory] but the stream: paper, hold, waypoints, csv (see
 // trajectory_csv.cpp) and multisine; their limit checks at load, and the summary of a trajectory.
 #include "sslbpinn/firmware/trajectory.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The csv trajectory source: parsing, the limit checks of every row and of the spline between
 // rows, and sampling.
 #include "trajectory_csv.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The csv trajectory source: the file's text parsed into rows, and the C2 spline through them
 // (docs/trajectories.md). Separate from the file's reading so that the fuzz target
 // (tests/fuzz/fuzz_trajectory_csv.cpp) drives the same code from memory.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The wording of the trajectory sources' limit refusals.
 #include "trajectory_limits.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The wording shared by the trajectory sources' refusals: the limits a point must keep, and
 // computed values reported short but never so short that they read as within the limit.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // UDP addresses and sockets of the live link.
 #include "sslbpinn/firmware/udp_endpoint.hpp"
 

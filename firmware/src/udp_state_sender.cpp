@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The arm's state as JSON datagrams (udp_state_sender.hpp).
 #include "sslbpinn/firmware/udp_state_sender.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // ValueRange's text and check.
 #include "sslbpinn/firmware/value_range.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Reads and writes the [weights] table, checking every array's length and every value.
 #include "sslbpinn/firmware/weights_file.hpp"
 

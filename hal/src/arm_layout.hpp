@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // How a CanArmConfig splits into drive groups: shared by CanArm and the stop frames, so the crash
 // handler's frames go out in the order the arm itself sends them.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // CanArm: an arm's drive groups on several buses behind one JointActuators, with one deadline per read.
 #include "sslbpinn/hal/can_arm.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // CAN bus helpers shared by every CanBus: filter rule, error-frame decoding, names of enums.
 #include "sslbpinn/hal/can_bus.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Link down/up over rtnetlink (see can_link.hpp).
 #include "sslbpinn/hal/can_link.hpp"
 

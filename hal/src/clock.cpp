@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // CLOCK_MONOTONIC time source and absolute-deadline sleep.
 #include "sslbpinn/hal/clock.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Names of the codec decode errors, for logs and test messages.
 #include "sslbpinn/hal/decode.hpp"
 

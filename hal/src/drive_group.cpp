@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // DriveGroup: what both drive protocols share on the per-tick path and in the enable and disable steps.
 #include "sslbpinn/hal/drive_group.hpp"
 

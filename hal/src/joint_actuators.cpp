@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // ActuatorStatus construction and names: fixed-size, allocation-free error reports.
 #include "sslbpinn/hal/joint_actuators.hpp"
 

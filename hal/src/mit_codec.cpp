@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // MIT-mode fixed-point packing of commands, replies and special frames.
 #include "sslbpinn/hal/mit_codec.hpp"
 

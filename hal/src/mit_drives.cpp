@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // MitDrives: MIT-mode frames, replies and the enter/exit motor mode sequences.
 #include "sslbpinn/hal/mit_drives.hpp"
 

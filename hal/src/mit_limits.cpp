@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // MIT-mode motor range presets, lookup by name and range validation.
 #include <array>
 #include <cstdio>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // ODrive CAN Simple 0.6 frame encoding and decoding (little-endian u32/f32 fields).
 #include "sslbpinn/hal/odrive_codec.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // OdriveDrives: CAN Simple frames, heartbeats and estimates, and the closed-loop/idle sequences.
 #include "sslbpinn/hal/odrive_drives.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // SocketCanBus: raw CAN socket setup with actionable errors, and the non-blocking per-tick I/O.
 #include "sslbpinn/hal/socketcan_bus.hpp"
 

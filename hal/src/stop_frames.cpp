@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Stop frames for a crash handler (see stop_frames.hpp).
 #include "sslbpinn/hal/stop_frames.hpp"
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # sim_hal/can: in-process virtual CAN bus and drive emulators (MIT mode, ODrive CAN Simple 0.6).
 find_package(Threads REQUIRED)
 add_library(sslbpinn_sim_can STATIC

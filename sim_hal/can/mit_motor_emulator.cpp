@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // MitMotorEmulator: frame handling, reply packing and the drive's torque law.
 #include "sslbpinn/sim_hal/mit_motor_emulator.hpp"
 

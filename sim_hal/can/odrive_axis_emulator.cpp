@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // OdriveAxisEmulator: CAN Simple command handling, cyclic messages and the axis watchdog.
 #include "sslbpinn/sim_hal/odrive_axis_emulator.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // VirtualCanLink/VirtualCanBus: ring queues under one mutex, monotonic stamps, injected faults.
 #include "sslbpinn/sim_hal/virtual_can_bus.hpp"
 

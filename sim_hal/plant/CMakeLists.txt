@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # sim_hal/plant: sslbpinn-plant, the simulated arm on a CAN interface (CanPlant + SocketCAN).
 add_library(sslbpinn_can_plant STATIC can_plant.cpp arm_simulation.cpp)
 add_library(sslbpinn::can_plant ALIAS sslbpinn_can_plant)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // One ArmSimulation per joint count, chosen when the simulation is made.
 #include "sslbpinn/sim_hal/arm_simulation.hpp"
 

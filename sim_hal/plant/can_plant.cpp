@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // CanPlant: validation, frame handling per bus and joint, lock-step rounds, real-time stepping and
 // fault injection.
 #include "sslbpinn/sim_hal/can_plant.hpp"

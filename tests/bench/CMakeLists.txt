@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Catch2 timing benchmarks: built with everything, run by hand (`sslbpinn_bench`), never timed in CI.
 find_package(Catch2 2 REQUIRED)
 add_executable(sslbpinn_bench bench_main.cpp controller_bench.cpp scaling_bench.cpp)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Benchmarks: one controller step (both methods), the network pieces, one plant RK4 step, and the
 // anchors (the core's reference forms and the literal dynamic-size step) in one table.
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // How the step scales with the arm: N = 1, 2, 3, 6 and 7 joints with the paper's nets (3 hidden
 // layers of 7), and hidden widths 7, 16 and 32 at N = 2 and N = 6. Each row times every step of
 // a closed loop on an N-link planar arm; the flop estimate counts 2 flops per weight and pass of

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # core unit tests.
 sslbpinn_add_test(tanh_net_test SOURCES tanh_net_test.cpp LIBS sslbpinn_core)
 sslbpinn_add_test(projection_test SOURCES projection_test.cpp LIBS sslbpinn_core)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Fails if a core header pulls in an OS interface (POSIX, Linux, sockets, threads) beyond what
 # Eigen and the C++ standard library headers it uses already bring.
 file(GLOB headers ${SRC}/sslbpinn/core/*.hpp)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The closed loop on the paper's set-up (and on a three-link arm) tracks, with bounds taken from
 // measured runs (see the comments at each bound).
 #include <cmath>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Controller: baseline vs SS-LbPINN paths, algebraic-loop strategies, options and validation.
 #include <cstring>
 #include <random>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Reproduces the golden vectors of one controller tick and of a 1 s closed loop.
 #include <fstream>
 #include <string>

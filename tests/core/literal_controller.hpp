@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The SS-LbPINN step as a reader of the paper would first write it: dynamic-size Eigen, explicit
 // Kronecker products, each weight Jacobian and its time derivative formed as a matrix
 // (docs/math.md, sections 2 to 5; default options only: previous-tick algebraic loop, scalar terms

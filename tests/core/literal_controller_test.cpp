@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The core's fixed-size step against the literal dynamic-size form (explicit Kronecker products,
 // Jacobians and their time derivatives as matrices): the same tau and weights to 1e-12, both
 // methods, for the paper's two-link arm and a three-link arm.

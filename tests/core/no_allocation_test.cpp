@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The controller step allocates nothing: Eigen's runtime check and a counting global allocator.
 #define EIGEN_RUNTIME_NO_MALLOC
 #include <atomic>

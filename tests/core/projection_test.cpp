@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Projection: the norm bound holds over long random runs; inside the ball it changes nothing.
 #include <cmath>
 #include <random>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // TanhNet: every derivative against central finite differences; fast products against the
 // explicit reference forms.
 #include <random>

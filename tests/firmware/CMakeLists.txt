@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # firmware unit tests: configuration, weight and output files, and the sslbpinn-sim pieces.
 sslbpinn_add_test(controller_toml_test SOURCES controller_toml_test.cpp LIBS sslbpinn_config)
 sslbpinn_add_test(weights_file_test SOURCES weights_file_test.cpp LIBS sslbpinn_config)

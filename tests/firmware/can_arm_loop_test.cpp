@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The loop over hal::CanArm on an in-process VirtualCanLink with the simulated drives (CanPlant): tracking, then the plant
 // goes silent; in lock step, drive faults, saturated and late feedback, and the re-enable after a bus-off.
 #include <pthread.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The control loop's stop, hold and re-enable over a scripted backend on a virtual clock: which
 // ticks command torque, when the drives are disabled and enabled again, and that a hold in
 // safe-stop still ends with the run's duration. Deterministic: no real time involved.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The one loop for other joint counts than the paper's two: 1, 3 and 7 joints of a planar arm on
 // the in-process plant, on a virtual clock. The closed loop tracks, a tick allocates nothing, and
 // the supervisor's per-joint limits stop on the joint that crossed them, by its name.

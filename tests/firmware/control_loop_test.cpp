@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The control loop over the sim backend: real-time runs at 1 and 10 kHz, no allocation per tick, weights saved and reloaded.
 
 #include "sslbpinn/firmware/control_loop.hpp"

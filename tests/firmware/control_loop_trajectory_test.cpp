@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The loop's trajectories on the in-process arm, on a virtual clock: the start of motion from a
 // pose away from the trajectory (the approach), the shipped configurations' first ten seconds
 // without a kick, file and waypoint trajectories tracked by two and three joints, --limp, and a tick

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The TOML configuration: defaults, overrides, and errors that name the key, value and range.
 #include "sslbpinn/firmware/controller_toml.hpp"
 #include "sslbpinn/firmware/weights_file.hpp"

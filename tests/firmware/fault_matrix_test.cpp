@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The fault matrix: sslbpinn-fw's loop and hal::CanArm against the simulated
 // drives (CanPlant, lock step) on one virtual clock, one fault per row, made to happen on the
 // frames (lost, late, duplicated, malformed, foreign, frozen, jumped, NaN), on the bus (bus-off),

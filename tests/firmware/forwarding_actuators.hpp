@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Test support: actuators that forward every call to another JointActuators, for tests that
 // change one call (script silence, age feedback, count sends) and keep the rest.
 #pragma once

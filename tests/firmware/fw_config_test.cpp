@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // sslbpinn-fw configuration: the example files parse, every kind of bad value is refused with key, value and range.
 #include "sslbpinn/firmware/fw_config.hpp"
 #include "sslbpinn/firmware/joint_limits.hpp"

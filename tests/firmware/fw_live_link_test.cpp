@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // sslbpinn-fw as a process with both live links on, on the in-process arm: a thread of the test
 // streams a sine of set-points over loopback, with one of each bad kind among them (late, out of
 // order, NaN, out of limits) and then stops; another thread takes the state datagrams. Checked: the

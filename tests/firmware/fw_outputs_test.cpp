@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // sslbpinn-fw as a process: outputs checked before the first tick, the CSV row count in the
 // statistics, write faults (a file-size limit, a full tmpfs) that leave the previous weights and
 // end with a non-zero exit, and the locks on output files and on the CAN interface.

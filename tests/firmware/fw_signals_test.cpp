@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // sslbpinn-fw as a child process on the in-process plant, stopped by real signals: every
 // terminating signal runs the stop sequence (exit 0, the stop in the stats JSON naming the signal,
 // the weights of this very run saved); ignored signals change nothing; SIGHUP under nohup is left

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Output files: atomic replacement under real faults (a full tmpfs, a file-size limit, SIGKILL
 // mid-write), the checks made before a run, and the lock per output file.
 #include "sslbpinn/firmware/output_file.hpp"

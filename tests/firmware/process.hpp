@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Running the programs as processes in tests: output into files, a file-size limit (a write fault
 // without root), a deadline; and a small tmpfs, a real full disk.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // ProcessLock: one holder per name, the holder named by pid, freed when the holder dies (SIGKILL).
 #include "sslbpinn/firmware/process_lock.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // sslbpinn-fw and sslbpinn-plant run as processes: every bad flag value, however it is bad (NaN,
 // negative, a fraction for an integer, empty, out of range), stops before anything runs with exit
 // code 2 and a message naming the flag, the value and the allowed range.

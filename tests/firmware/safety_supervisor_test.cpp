@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The safety supervisor: every transition and reason, and no resume without an explicit re-enable.
 #include "sslbpinn/firmware/safety_supervisor.hpp"
 

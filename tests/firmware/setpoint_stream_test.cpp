@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The set-point stream: datagram parsing, UDP addresses, the receiver on loopback and the
 // trajectory that plays the set-points, on synthetic time (1 ms ticks).
 #include "sslbpinn/firmware/setpoint_stream.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // SignalGuard with real signals: the role of every signal against Linux's default actions, the
 // stop flags a raised signal sets, ignored signals turning into EPIPE / EFBIG, and real crashes
 // (null write, stack overflow, SIGBUS on a truncated mapping, abort, a crashing thread, ...) in a

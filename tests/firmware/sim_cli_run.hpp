@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // sslbpinn-sim's command line run in process: its exit code, stdout and stderr.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Short closed-loop runs of the paper's set-up: plausible, finite, reproducible numbers.
 #include <cmath>
 #include <set>

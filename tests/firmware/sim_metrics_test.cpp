@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // sslbpinn-sim's small pieces: seed lists, RMS and per-entry RMS, the trailing qdd mean,
 // across-seed statistics, and output naming.
 #include <cmath>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The shipped studies against the figures the documentation quotes.
 #include <filesystem>
 #include <map>

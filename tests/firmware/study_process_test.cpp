@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // sslbpinn-sim study killed (SIGKILL) while it runs, then started again: the finished runs are
 // skipped and the results file is the one an uninterrupted study writes.
 #include <signal.h>

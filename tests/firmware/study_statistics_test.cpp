@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The statistics of paired runs against values worked out by hand (Student t tables, the signed-rank
 // null distribution counted over the sign patterns, the binomial sign test).
 #include <cmath>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // sslbpinn-sim study and merge in process: refusals before any run, the rows being the simulation's
 // own runs, the statistics from the rows, resuming after an unfinished row, shards merged, diverged runs.
 #include <algorithm>

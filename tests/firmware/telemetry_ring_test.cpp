@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The SPSC telemetry ring: wraparound, drop counting when full, and a producer/consumer thread pair.
 #include "sslbpinn/firmware/telemetry_ring.hpp"
 

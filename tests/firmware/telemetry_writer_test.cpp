@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The telemetry writer under slow and failing CSV sinks: a FIFO nobody reads, a reader that
 // goes away (EPIPE), a full tmpfs, /dev/full, an overflowing ring. The loop runs in lock-step on a
 // virtual clock; only the writer's own threads run on their own.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A fresh directory per test under the system temp dir, removed at the end of the test.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Trajectory sources: the quintic segment and its shortest duration, every source's values,
 // continuity and derivatives, the refusals at load (naming the row or waypoint, the joint and the
 // value), the summary, and sample() without allocation.

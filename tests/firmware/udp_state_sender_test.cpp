@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The state datagrams: every field read back with a JSON parser, null for the non-finite, the
 // snprintf-style length, and decimated records received on loopback.
 #include "sslbpinn/firmware/udp_state_sender.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The control loop, the motor driver and the simulated drives in one thread on one virtual clock.
 //
 // RigBus is the host's CAN bus: whenever the driver sends, receives or waits, the lock-step CAN

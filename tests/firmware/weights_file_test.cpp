@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Weight files: exact round trip, and errors naming the file, key, value and expected count.
 #include "sslbpinn/firmware/weights_file.hpp"
 

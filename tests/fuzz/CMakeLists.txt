@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # libFuzzer targets (fuzz preset: clang, ASan + UBSan). Each checks properties of a decoder or
 # parser, not only that it does not crash; see the comment at the top of each source.
 #   ctest --preset fuzz                      # every target for FUZZ_SECONDS (label fuzz)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The contract of the configuration parsers' errors, shared by the TOML fuzz targets: bad input
 // throws ConfigError (any other exception escapes the target and libFuzzer reports it), and the
 // error names the file, says what was found and what is allowed. A syntax error is reported only

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: the candump log parser (tests/hil/candump_log.hpp).
 //
 // Properties, for any text:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // FUZZ_CHECK: a property the fuzz targets assert. A violation prints what was expected and
 // aborts, which libFuzzer reports as a crash and saves the input as an artifact.
 #pragma once

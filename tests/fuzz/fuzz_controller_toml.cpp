@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: the controller configuration parser (firmware/src/controller_toml.cpp,
 // parse_config), as sslbpinn-sim --config reads it.
 //

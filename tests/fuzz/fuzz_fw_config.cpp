@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: the sslbpinn-fw configuration parser (firmware/src/fw_config.cpp,
 // parse_fw_config).
 //

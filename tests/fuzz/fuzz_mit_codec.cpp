@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: the MIT-mode codec (hal/src/mit_codec.cpp).
 //
 // Properties, for the presets and for any range a drive can be flashed with (finite, |x| <= 1e6,

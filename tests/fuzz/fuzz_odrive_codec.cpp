@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: the ODrive CAN Simple codec (hal/src/odrive_codec.cpp).
 //
 // Properties:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: sslbpinn-sim's --seeds parser (firmware/sim/seeds.cpp).
 //
 // Properties: any text either parses or throws std::invalid_argument quoting the argument (any

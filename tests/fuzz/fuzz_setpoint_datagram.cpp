@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: the set-point datagram parser (firmware/src/setpoint_stream.cpp,
 // parse_setpoint_datagram).
 //

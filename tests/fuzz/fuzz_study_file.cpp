@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: sslbpinn-sim's study files (firmware/sim/study_file.cpp).
 //
 // Properties: any text either parses or throws StudyError naming the file (any other exception

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: the results file of a study (firmware/sim/study_results.cpp), read as a resumed
 // study or a merge reads it.
 //

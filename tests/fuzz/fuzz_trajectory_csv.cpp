@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: the csv trajectory source (firmware/src/trajectory_csv.cpp), from the file's text
 // to the spline and its limit checks.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: the weights file parser (firmware/src/weights_file.cpp, parse_weights).
 //
 // Input: four characters giving the expected counts of M, C, F and G (a hex digit each, any

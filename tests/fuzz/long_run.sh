@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Long fuzz runs, one target at a time at the lowest priority (not in CI):
 #
 #   tests/fuzz/long_run.sh BUILD_DIR RUNS [TARGET...]

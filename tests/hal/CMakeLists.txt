@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # hal unit tests: codecs, bus helpers, clock, SocketCAN error paths, the drive groups and CanArm over the
 # virtual bus.
 sslbpinn_add_test(hal_mit_codec_test SOURCES mit_codec_test.cpp LIBS sslbpinn_hal)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Worst-case CAN bus load: the frame-bit formula against a hand count of each field, against the
 // stuff bits real frames of both codecs need, and the per-bus loads the firmware refuses or accepts.
 #include "sslbpinn/hal/bus_load.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // CanArm against the sim_hal drive emulators: mixed protocols on one bus, an arm on two buses read
 // within one deadline (virtual buses, buses with file descriptors, and both), latched faults,
 // validation, counters and the receive filter per bus.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // CanBus helpers: the CAN_RAW_FILTER rule and error-frame decoding into bus state and counters.
 #include "sslbpinn/hal/can_bus.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // set_link_up / flush_link_queue over rtnetlink, on the loopback interface of a private network
 // namespace (a forked child; the host's interfaces are never touched): the flags change, a link
 // monitor sees the flush go down then up, unknown and bad names, and without CAP_NET_ADMIN the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // MonotonicClock: absolute sleeps never return early; timespec conversions.
 #include "sslbpinn/hal/clock.hpp"
 

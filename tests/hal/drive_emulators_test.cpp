@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // MIT motor and ODrive axis emulators: replies, modes, zeroing, watchdogs, state machine, cyclic messages.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Test fixture: simulated drives served on the device end of a bus, by hand or from a thread.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Proves the per-tick path of the drive groups and of CanArm allocates nothing: a counting global
 // operator new over thousands of ticks.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // MIT-mode codec: hand-derived golden bytes, full-range round trips and every malformed input.
 #include "sslbpinn/hal/mit_codec.hpp"
 

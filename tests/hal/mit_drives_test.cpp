@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // MitDrives over the virtual bus: frames, mapping, staleness, anomalies, and how messages name joints.
 #include <gtest/gtest.h>
 

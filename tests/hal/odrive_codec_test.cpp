@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // ODrive CAN Simple 0.6 codec: hand-derived IDs and little-endian bytes, decoding and rejects.
 #include "sslbpinn/hal/odrive_codec.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // OdriveDrives over the virtual bus: enable/disable sequences, mapping, staleness, faults.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Test fixture: a CanBus over one end of an AF_UNIX SOCK_SEQPACKET pair, one frame per message: a
 // bus with a file descriptor (native_handle) that poll(2) waits on, where the kernel has no CAN.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // SocketCanBus open errors: the no-CAN-kernel path on this host (or a missing interface where CAN exists), and every message.
 #include "sslbpinn/hal/socketcan_bus.hpp"
 

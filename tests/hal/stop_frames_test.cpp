@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // encode_stop_frames: the frames a crash handler sends on a bus are the ones CanArm itself sends
 // there for zero torque (write() while disabled) and for the disable, byte for byte and in the same
 // order, per protocol, on a bus that mixes them, and per bus.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // VirtualCanLink: delivery, stamps, bounded waits, queue overflow, filters and injected faults.
 #include "sslbpinn/sim_hal/virtual_can_bus.hpp"
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Hardware-in-the-loop tests on virtual CAN (label "hil"): natively when the host kernel has
 # vcan (root), otherwise in a qemu VM booting Debian's kernel (see vcan_vm.sh, run_hil.sh).
 #   ctest -L hil          # first run downloads about 85 MiB of Debian packages into the cache

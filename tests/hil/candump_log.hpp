@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Parser for can-utils log files (`candump -L`, `candump -l`, the canplayer input format):
 //
 //   (1700000000.123456) vcan0 123#DEADBEEF            classic frame, 11-bit ID

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Unit tests of the candump log parser on hand-written lines.
 #include "candump_log.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Test-only crash trigger of sslbpinn-fw-crash (tests/hil): the firmware linked with
 // -Wl,--wrap=write, so its write() calls land here. The K-th CAN frame the process writes, with
 // K = $SSLBPINN_TEST_CRASH_AT_FRAME, is not sent: the write dereferences a null pointer instead

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Host-side checker of the hil.fw_* tests: sslbpinn-fw against sslbpinn-plant on vcan with one
 // fault (see hil_fw_faults.sh). It reads what the firmware says of itself (stats.json, fw.log,
 // fw.csv, its exit status) and checks it against what was on the bus (candump.log).

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # Guest script of the hil.fw_* tests: sslbpinn-fw (the firmware, real-time loop on absolute
 # deadlines) against sslbpinn-plant (lock step, no noise) on $HIL_IFACE while candump records the
 # bus, with one fault injected. Leaves candump.log, stats.json, fw.log, fw.csv, events.txt and the

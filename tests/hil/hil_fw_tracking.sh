@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # Guest script of the hil.tracking_* tests: sslbpinn-fw drives the arm of CONFIG for SECONDS against
 # sslbpinn-plant (lock step, no noise) on one or two buses while candump records each bus. Leaves
 # fw.toml (CONFIG on this run's interfaces), candump_bus<i>.log, fw.csv, stats.json, plant.summary

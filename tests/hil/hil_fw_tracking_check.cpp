@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Host-side checker of the hil.tracking_* tests: sslbpinn-fw drives an arm of any number of joints
 // on one or two vcan buses against sslbpinn-plant in lock step (see hil_fw_tracking.sh). It reads
 // the configuration the run used (fw.toml), what the firmware says of itself (stats.json, fw.csv)

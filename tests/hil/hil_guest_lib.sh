@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # hil_guest_lib.sh -- helpers for HIL guest scripts (POSIX sh; busybox ash in the VM, /bin/sh
 # natively). A guest script loads it with:  . "$HIL_LIB"
 # Needs HIL_IFACE (set by vcan_vm.sh / run_hil.sh) and /proc/net/can (the can module).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // link-monitor IFACE: prints "<CLOCK_MONOTONIC ns> IFACE down|up" each time the interface's IFF_UP
 // changes (rtnetlink RTM_NEWLINK notifications), until SIGINT or SIGTERM. "ready" once it listens,
 // so a script can start it, wait for that line, then make the change it wants to see.

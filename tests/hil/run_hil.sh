@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # run_hil.sh -- entry point of the HIL tests: run a guest script on a vcan interface, natively
 # when the host kernel has vcan, otherwise in a qemu VM (vcan_vm.sh), then run a host-side
 # checker on the results. The guest-script interface is documented at the top of vcan_vm.sh;

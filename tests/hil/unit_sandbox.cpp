@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // unit-sandbox: runs a program under the restrictions a systemd unit file gives its service, read
 // from the unit itself, where no systemd runs (the HIL VM):
 //   User/Group         a numeric --uid/--gid instead (the VM has no user database)

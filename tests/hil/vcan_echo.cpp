@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // vcan_echo: 1 kHz request/response smoke program for HIL runs on (v)CAN.
 //
 // A responder thread answers every request frame (ID --req-id) with one reply (ID --rsp-id):

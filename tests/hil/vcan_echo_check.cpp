@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Host-side checker of the vcan_echo HIL smoke test: compares the candump -L log recorded on
 // the bus with vcan_echo's summary.
 //

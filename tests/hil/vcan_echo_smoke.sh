@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # Guest script of the hil.vcan_echo_smoke test (in the VM through vcan_vm.sh, or natively
 # through run_hil.sh): vcan_echo's 1 kHz request/response loop while candump records the bus.
 # Leaves candump.log and vcan_echo.summary in $HIL_OUT for vcan_echo_check.

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # vcan_vm.sh -- run a HIL guest script on virtual CAN (vcan0) inside a throwaway qemu VM.
 #
 # For hosts whose kernel has no CAN support: boots Debian's own amd64 kernel under qemu (TCG

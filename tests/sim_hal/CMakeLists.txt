@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # sim_hal plant tests.
 sslbpinn_add_test(plant_test SOURCES plant_test.cpp LIBS sslbpinn_sim_hal)
 sslbpinn_add_test(can_plant_test SOURCES can_plant_test.cpp LIBS sslbpinn_can_plant LABELS unit threads)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Proves CanPlant::service allocates nothing: a counting global operator new around every
 // service() and next_deadline_ns() of a seven-joint plant (MIT and ODrive drives on two buses).
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // CanPlant over in-process virtual CAN links: lock-step rounds, determinism of the closed loop
 // through hal::CanArm, the drive watchdog, ODrive idle feedback, every fault option, and plants of
 // N joints with mixed protocols on several buses.

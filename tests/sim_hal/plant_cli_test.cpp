@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // sslbpinn-plant run as a process with the flags for N joints, mixed protocols and several buses:
 // a bad combination stops with exit code 2 and one line naming the flag, the value and what is
 // allowed; a good one gets as far as opening the buses, which do not exist here (exit code 1).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The simulated arms: skew symmetry, Mdot = C + C^T, inertia bounds, and the integrator.
 #include <cmath>
 #include <random>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Test support: counting global allocation functions, for tests that prove a path allocates
 // nothing. Include it in exactly one translation unit of a test program (it replaces the
 // process's operator new and delete).

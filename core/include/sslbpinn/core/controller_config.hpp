@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Gains and named options of the SS-LbPINN controller, with their validation (docs/math.md).
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // In-place LU solve with partial pivoting over caller-owned storage (no heap, any size).
 #pragma once
 

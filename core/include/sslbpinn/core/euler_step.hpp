@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // theta += dt * thetadot with |theta|^2 and |thetadot|^2 from the same pass over the vectors.
 //
 // Eigen evaluates the step and each norm as separate passes; on the controller's weight vectors

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Smooth projection of an update onto the ball |theta| <= theta_bar (Krstic et al. 1995, App. E;
 // docs/math.md, section 5).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fully connected tanh network with compile-time shapes: forward pass and its derivatives
 // (conventions: docs/math.md, section 2).
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Desired trajectories: a small interface and the paper's reference trajectory.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fixed-size value types shared by the controller, the plants and the trajectories.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Element-wise tanh on fixed-size Eigen arrays, vectorized through Eigen's packet exp.
 #pragma once
 

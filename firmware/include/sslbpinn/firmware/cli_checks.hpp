@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // CLI11 validators of sslbpinn-fw's and sslbpinn-sim's flags: they run on the text before CLI11
 // converts it, so a bad value ("nan", "-1", "abc", "") stops with exit code 2 and a message
 // "--flag: <value>; allowed: <range>" naming the same range as the configuration key.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The one error type of configuration and weight files: which file, which key, what value, what is allowed.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What a start with a configuration would drive, and how: the text `sslbpinn-fw --check-config` prints.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The one closed loop: read every joint's feedback -> controller step -> safety -> write every
 // command -> record the tick, for N = 1..8 joints over hal::JointActuators.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // TOML configuration of the controller, the simulated plant and the simulation run.
 //
 // Tables and keys (every key optional, defaults as in core::ControllerConfig,

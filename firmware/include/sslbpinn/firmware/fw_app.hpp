@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // sslbpinn-fw as a function: command line, set-up, the run, the exit summary and the exit code.
 #pragma once
 

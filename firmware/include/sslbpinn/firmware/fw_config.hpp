@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The sslbpinn-fw configuration file: controller tables of sslbpinn-sim plus loop, bus, joints, safety, telemetry, weights.
 //
 // Tables (every key optional unless noted; firmware/config/fw-*.toml list them all):

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What one sslbpinn-fw process holds from before its first tick to its exit: its CAN interface
 // (one controller per bus) and its output files, each checked and locked (output_file.hpp).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The number of joints an arm may have, and the one place a run-time count becomes the
 // compile-time N of the fixed-size code.
 #pragma once

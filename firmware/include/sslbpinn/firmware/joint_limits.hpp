@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Joint limits against the range of the drives: a limit the drive cannot measure or command can
 // never trip (a reading saturates at the end of the MIT range; a command beyond it is clamped).
 #pragma once

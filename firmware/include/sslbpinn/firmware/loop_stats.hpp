@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Loop timing statistics: latency histograms in 1 us bins (as cyclictest keeps them) and period jitter.
 //
 // One thread records (the real-time loop); any thread may read a consistent-enough snapshot while

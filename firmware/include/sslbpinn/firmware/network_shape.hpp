@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The shape of the controller's networks, chosen in the configuration ([network]): where each
 // hidden layer's bias node sits and the hidden width; three hidden layers as in the paper
 // (docs/math.md, section 2). Each shape is a compiled instantiation of the controller, as each

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Output files: checked and locked before a run starts, and replaced atomically when written.
 //
 // A replaced output (weights, statistics and summary JSON, sslbpinn-sim's traces) is written to a

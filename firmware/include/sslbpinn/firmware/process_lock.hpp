@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A lock one process holds until it closes it or dies (even by SIGKILL): an abstract AF_UNIX
 // socket bound to the lock's name and listening.
 //

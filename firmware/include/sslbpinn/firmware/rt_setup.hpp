@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Real-time set-up of the process and the loop thread: memory locking, prefaulting, SCHED_FIFO, CPU, DMA latency.
 #pragma once
 

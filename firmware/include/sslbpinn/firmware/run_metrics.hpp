@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The run metrics of the paper's simulation: RMS of norms over the run, their per-entry form,
 // and the statistics across seeds (docs/math.md, section 6).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The safety supervisor: a pure state machine init -> enabling -> running -> safe-stop -> fault.
 //
 // check() runs once per tick on the measured state, the command and the bus; the first violation

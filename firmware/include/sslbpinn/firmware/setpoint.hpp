@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A set-point of every joint, and the quintic segment between two of them: the approach, the
 // waypoints' segments and the stream's stops are quintics (docs/trajectories.md).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The set-point stream: another program sends set-points over UDP (docs/live-link.md); a receiver
 // thread checks them and hands them to the loop through a ring; the loop plays them as its
 // trajectory (source = "stream"). The loop's thread never touches the socket.

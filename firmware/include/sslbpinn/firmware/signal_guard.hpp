@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // SignalGuard: what every signal does to sslbpinn-fw while the drives may be commanded.
 //
 // A signal whose default action ends (or stops) the process would leave the motors with their last

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Lock-free single-producer single-consumer ring of trivially-copyable records, fixed capacity.
 //
 // The real-time thread pushes, one other thread pops. A push into a full ring drops the record

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The non-real-time telemetry: one thread drains the rings, prints transitions and a status line a
 // second and formats CSV rows; a second thread writes the rows, so a slow CSV reader (a pipe, a
 // slow disk) never holds up the transitions, the status line or the draining of the rings.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The per-tick CSV of sslbpinn-fw (telemetry.csv) and sslbpinn-sim (--csv): one set of columns,
 // one row format.
 //

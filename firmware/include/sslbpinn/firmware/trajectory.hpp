@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Trajectories the loop tracks: one interface, the sources of the [trajectory] table
 // (trajectory_config.hpp), and the checks against the joints' limits made at load, before any
 // motion (docs/trajectories.md).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The [trajectory] table: which trajectory the arm follows and how a run reaches its start
 // (docs/trajectories.md). Parsed by controller_toml.cpp, the same keys for sslbpinn-sim and
 // sslbpinn-fw; built and checked against the joints' limits by trajectory.hpp.

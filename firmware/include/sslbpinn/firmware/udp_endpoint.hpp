@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // UDP addresses of the configuration ("127.0.0.1:9871") and the sockets of the live link
 // (docs/live-link.md): non-blocking, close-on-exec, closed by their destructor.
 #pragma once

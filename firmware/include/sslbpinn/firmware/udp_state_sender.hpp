@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The arm's state out over UDP, one JSON object per datagram, for plots (PlotJuggler's UDP
 // server with its JSON parser) and for the program that streams the set-points
 // (docs/live-link.md). Called from the telemetry thread with each tick record; never blocks.

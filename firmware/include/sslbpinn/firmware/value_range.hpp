@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The allowed values of a numeric configuration key or command-line flag, and how errors state them.
 #pragma once
 

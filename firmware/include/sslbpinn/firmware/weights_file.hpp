@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Network weights as a TOML file: a [weights] table with arrays M, C, F (and G) in theta order.
 //
 // theta = [vec(v_0); ...; vec(v_k)], column-major, as core::TanhNet lays it out. Values are

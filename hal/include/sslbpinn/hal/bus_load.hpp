@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Worst-case load of a classical CAN bus carrying a periodic control loop (docs/can.md, "Bus load").
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // CanArm: the JointActuators of a whole arm on CAN: joints on one or several buses, each with its
 // own drive protocol, run as one MitDrives or OdriveDrives group per bus and protocol.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // CanBus interface: non-blocking send/receive with deadline-bounded waiting, bus state and counters.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // CAN frame value type with the kernel's canfd_frame layout, shared by drivers, codecs and simulators.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A network interface's administrative state over rtnetlink (AF_NETLINK): the family that a
 // sandbox allowing only AF_CAN, AF_NETLINK and AF_UNIX (the service unit's RestrictAddressFamilies)
 // still has, unlike the AF_INET socket the SIOCSIFFLAGS ioctl needs.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Clock interface and the CLOCK_MONOTONIC implementation the real-time loop sleeps on.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Decode outcome shared by the motor protocol codecs: a value or a reason, never an exception.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // DriveGroup: the joints of one drive protocol on one CanBus, with the bookkeeping both protocols
 // share (joint mapping, feedback, expected replies, staleness, TX drops, counters). MitDrives and
 // OdriveDrives add their frames; CanArm runs several groups on several buses.

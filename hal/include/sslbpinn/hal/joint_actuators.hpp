@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // JointActuators interface: torque commands out, timestamped joint feedback in, enable/disable.
 #pragma once
 

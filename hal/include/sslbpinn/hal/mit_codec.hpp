@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // MIT-mode (mini-cheetah / CubeMars AK) command, reply and special-frame codec: pure functions over frames
 // (the frame layouts: docs/can.md, section 1).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // MitDrives: the MIT-mode motors (mini-cheetah firmware, CubeMars AK) of one bus (docs/can.md, section 1).
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The drive protocols hal speaks on CAN (docs/can.md, sections 1 and 2).
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // ODrive "CAN Simple" (firmware 0.6) codec: little-endian frames for the messages the runtime uses
 // (docs/can.md, section 2).
 #pragma once

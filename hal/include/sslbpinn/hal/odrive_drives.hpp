@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // OdriveDrives: the ODrive axes (CAN Simple, firmware 0.6) of one bus (docs/can.md, section 2).
 #pragma once
 

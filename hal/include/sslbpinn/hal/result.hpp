@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Open-time result type: a value or a human-readable error, for setup code that must not throw.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // SocketCanBus: CanBus over a Linux raw CAN socket (classic, and FD when the interface is FD);
 // why it uses the socket as it does: docs/can.md, section 4.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The frames that stop every drive on one bus of a CanArmConfig, encoded ahead of time so that code
 // that cannot run the arm (a crash handler) can still send them with a bare write() per bus.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The simulated arm a configuration chooses ([plant] model): the paper's two-link arm or an N-link
 // planar arm, behind one fixed-size model type per joint count.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // White Gaussian measurement noise at a signal-to-noise ratio, per signal (MATLAB awgn 'measured').
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // MitMotorEmulator: a MIT-mode drive as seen from the bus: one reply per frame, modes, zeroing, watchdog.
 #pragma once
 

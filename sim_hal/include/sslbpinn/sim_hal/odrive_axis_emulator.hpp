@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // OdriveAxisEmulator: one ODrive axis on CAN Simple 0.6: state machine, cyclic heartbeat and encoder estimates, watchdog.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // An N-link planar revolute arm from link masses and lengths: M from the link Jacobians,
 // C from the Christoffel symbols of M (so Mdot - 2C is skew by construction).
 #pragma once

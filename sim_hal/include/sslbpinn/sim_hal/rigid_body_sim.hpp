@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Integrates an arm's dynamics M qdd + C qd + F + G = tau by RK4 with zero-order-hold torque.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // SimActuators: the simulated arm behind hal::JointActuators, in-process. The arm moves on the
 // caller's clock under the torque last written (zero-order hold), however late the loop is.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The two-link planar revolute arm of the paper's simulation, in the lab's parameter form.
 #pragma once
 

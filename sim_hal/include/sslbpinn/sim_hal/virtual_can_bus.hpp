@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // In-process virtual CAN bus: two endpoints with fixed-capacity queues and fault injection, for tests without kernel CAN.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // ArmSimulation: RigidBodySim<ArmModel<N>> and the measurement noise of its joints behind one
 // interface, for a joint count known only at run time (1..kMaxArmJoints).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // CanPlant: a simulated arm of 1..8 joints as its drives appear on one or more CAN buses (each
 // joint an MIT motor or an ODrive axis around RigidBodySim<ArmModel<N>>), with lock-step or
 // real-time integration and fault injection.

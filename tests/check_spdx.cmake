@@ -1,0 +1,33 @@
+# SPDX-License-Identifier: Apache-2.0
+# Every source file carries the project's license identifier in its first two lines (the second
+# after a #! line): cmake -DSRC=<source dir> -P check_spdx.cmake. Test data and fuzz corpora are
+# exempt, as are documents.
+set(tag "SPDX-License-Identifier: Apache-2.0")
+set(globs)
+foreach(dir IN ITEMS core hal sim_hal firmware tests toolchains cmake studies examples .ci)
+  foreach(pattern IN ITEMS *.cpp *.hpp *.h *.in *.cmake *.sh *.py *.slurm *.service *.toml CMakeLists.txt run deps
+                           postinst)
+    list(APPEND globs ${SRC}/${dir}/${pattern})
+  endforeach()
+endforeach()
+file(GLOB_RECURSE files LIST_DIRECTORIES false ${globs})
+list(APPEND files ${SRC}/CMakeLists.txt)
+set(missing "")
+set(count 0)
+foreach(f IN LISTS files)
+  if(f MATCHES "/tests/(fuzz/corpus|data)/")
+    continue()
+  endif()
+  file(STRINGS "${f}" head LIMIT_COUNT 2)
+  string(FIND "${head}" "${tag}" at)
+  if(at EQUAL -1)
+    file(RELATIVE_PATH rel ${SRC} ${f})
+    list(APPEND missing ${rel})
+  endif()
+  math(EXPR count "${count} + 1")
+endforeach()
+if(missing)
+  list(JOIN missing "\n  " text)
+  message(FATAL_ERROR "no '${tag}' in the first two lines of:\n  ${text}")
+endif()
+message(STATUS "${count} source files carry ${tag}")
