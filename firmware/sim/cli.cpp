@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // sslbpinn-sim's flags, the thread pool over the runs, and where each output goes.
 #include "cli.hpp"
 
@@ -30,6 +31,7 @@
 #include "study_runner.hpp"
 #include "sslbpinn/firmware/cli_checks.hpp"
 #include "sslbpinn/firmware/output_file.hpp"
+#include "sslbpinn/version.hpp"
 
 #ifndef SSLBPINN_PLOT_SCRIPT
 #define SSLBPINN_PLOT_SCRIPT "plot_results.py"
@@ -116,6 +118,7 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
       ->check(firmware::cli::integer_in(1, 1024))
       ->capture_default_str();
   app.add_flag("--quiet", quiet, "no progress on stderr");
+  app.set_version_flag("--version", std::string(kVersion), "print the version and exit");
 
   app.footer(
       "Precedence: built-in defaults < --config < --preset < flags (see firmware/config/paper.toml).\n"
@@ -138,6 +141,9 @@ int run_cli(const std::vector<std::string>& args, std::ostream& out, std::ostrea
     app.parse(static_cast<int>(argv.size()), argv.data());
   } catch (const CLI::CallForHelp&) {
     out << app.help();
+    return 0;
+  } catch (const CLI::CallForVersion&) {
+    out << "sslbpinn-sim " << kVersion << "\n";
     return 0;
   } catch (const CLI::ParseError& e) {
     err << "sslbpinn-sim: " << e.what() << "\n";

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The printed table, the summary JSON and the CSV files.
 #include "report.hpp"
 
@@ -15,6 +16,7 @@
 #include "statistics.hpp"
 #include "sslbpinn/firmware/output_file.hpp"
 #include "sslbpinn/firmware/tick_csv.hpp"
+#include "sslbpinn/version.hpp"
 
 namespace sslbpinn::simapp {
 namespace {
@@ -323,6 +325,7 @@ void write_seed_band_csv(const std::filesystem::path& file, const std::vector<Ru
 
 void write_summary_json(const std::filesystem::path& file, const Summary& s) {
   json j;
+  j["version"] = std::string(kVersion);
   j["settings"] = settings_json(s);
   json units;
   for (const RmsInfo& i : kRmsInfo) units["rms_" + std::string(i.name)] = i.unit;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // sslbpinn-fw: command line, real-time set-up, the loop over the chosen backend, statistics and exit code.
 #include "sslbpinn/firmware/fw_app.hpp"
 
@@ -25,6 +26,7 @@
 #include "sslbpinn/firmware/udp_state_sender.hpp"
 #include "sslbpinn/hal/socketcan_bus.hpp"
 #include "sslbpinn/hal/stop_frames.hpp"
+#include "sslbpinn/version.hpp"
 
 namespace sslbpinn::firmware {
 namespace {
@@ -76,7 +78,9 @@ int exit_code(const SupervisorStatus& s) {
 }  // namespace
 
 int run_fw(int argc, char** argv) {
-  CLI::App app{"sslbpinn-fw: the SS-LbPINN controller in a real-time loop (in-process plant or CAN motors)"};
+  CLI::App app{"sslbpinn-fw: the SS-LbPINN controller in a real-time loop (in-process plant or CAN motors)",
+               "sslbpinn-fw"};
+  app.set_version_flag("--version", "sslbpinn-fw " + std::string(kVersion), "print the version and exit");
   std::string config_file, bus, csv, stats_json_file, weights_in, weights_out;
   double duration = 0.0, rate = 0.0;
   bool no_rt = false, quiet = false, limp = false;

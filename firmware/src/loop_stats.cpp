@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Latency histograms, percentiles and the stats JSON (see loop_stats.hpp).
 #include "sslbpinn/firmware/loop_stats.hpp"
 
@@ -6,6 +7,8 @@
 #include <string_view>
 
 #include <nlohmann/json.hpp>
+
+#include "sslbpinn/version.hpp"
 
 namespace sslbpinn::firmware {
 namespace {
@@ -82,6 +85,7 @@ std::string stats_json(const LoopStats& s, std::string_view supervisor_state, st
     return nlohmann::json{{"p50", p.p50}, {"p99", p.p99}, {"p999", p.p999}, {"max", p.max}};
   };
   nlohmann::json j;
+  j["version"] = std::string(kVersion);
   j["ticks"] = s.ticks.load();
   j["overruns"] = s.overruns.load();
   j["skipped_periods"] = s.skipped_periods.load();

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // sslbpinn-plant: a simulated arm on CAN interfaces, its joints MIT motors or ODrive axes.
 //   sslbpinn-plant --bus can:vcan0 [--protocol mit|odrive] [--lockstep] [--t-max 60] ...   (two-link arm)
 //   sslbpinn-plant --bus can:vcan0 --bus can:vcan1 --joint mit:0:1 --joint odrive:1:3
@@ -25,6 +26,7 @@
 #include "sslbpinn/hal/odrive_codec.hpp"
 #include "sslbpinn/hal/socketcan_bus.hpp"
 #include "sslbpinn/sim_hal/can_plant.hpp"
+#include "sslbpinn/version.hpp"
 
 namespace {
 
@@ -132,7 +134,9 @@ int main(int argc, char** argv) {
   namespace sim = sslbpinn::sim;
   constexpr std::size_t kMaxJoints = sim::CanPlantConfig::kMaxJoints;
   constexpr std::size_t kMaxBuses = sim::CanPlantConfig::kMaxBuses;
-  CLI::App app{"sslbpinn-plant: a simulated arm behind CAN motor drives (default: the paper's two-link arm)"};
+  CLI::App app{"sslbpinn-plant: a simulated arm behind CAN motor drives (default: the paper's two-link arm)",
+               "sslbpinn-plant"};
+  app.set_version_flag("--version", "sslbpinn-plant " + std::string(sslbpinn::kVersion), "print the version and exit");
   std::vector<std::string> bus_specs, joint_specs;
   std::string protocol = "mit", limits_name = "ak80-9", planar_spec;
   std::string summary_path;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Loop statistics: histogram percentiles on known data, overflow bin, jitter and the stats JSON keys.
 #include "sslbpinn/firmware/loop_stats.hpp"
 
@@ -5,6 +6,8 @@
 #include <nlohmann/json.hpp>
 
 #include <memory>
+
+#include "sslbpinn/version.hpp"
 
 namespace fw = sslbpinn::firmware;
 
@@ -78,5 +81,6 @@ TEST(LoopStats, JitterAndJson) {
   EXPECT_EQ(j["supervisor_state"], "safe-stop");
   EXPECT_EQ(j["safe_stop_reason"], "stale feedback");
   EXPECT_EQ(j["bus"], "sim");
+  EXPECT_EQ(j["version"], std::string(sslbpinn::kVersion));
   EXPECT_NE(fw::stats_text(*s).find("ticks 42, overruns 1"), std::string::npos);
 }

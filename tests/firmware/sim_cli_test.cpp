@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The sslbpinn-sim command line: outputs, exact warm starts through weight files, bad input.
 #include <signal.h>
 #include <sys/wait.h>
@@ -21,6 +22,7 @@
 #include "report.hpp"
 #include "sslbpinn/firmware/output_file.hpp"
 #include "temp_dir.hpp"
+#include "sslbpinn/version.hpp"
 
 namespace {
 
@@ -126,6 +128,7 @@ TEST(SimCli, TheSummaryComparesThePairedSeeds) {
   const Cli r = cli({"--seeds", "0-4", "--duration", "0.3", "--quiet", "--summary-json", (dir / "s.json").string()});
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(read_all(dir / "s.json"));
+  EXPECT_EQ(j["version"], std::string(kVersion));
   for (const char* k : {"rms_C", "rms_F", "rms_M", "rms_e"}) {
     // Recomputed from the runs: per-seed improvements, their mean and t interval, better and worse.
     std::vector<double> imp;
