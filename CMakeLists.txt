@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # sslbpinn-rt: SS-LbPINN adaptive controller runtime for CAN-driven robot arms.
 cmake_minimum_required(VERSION 3.25)
 project(sslbpinn-rt VERSION 0.1.0 LANGUAGES CXX)
@@ -45,6 +46,14 @@ if(SSLBPINN_NATIVE AND NOT CMAKE_CROSSCOMPILING)
     add_compile_options(-Wno-uninitialized -Wno-maybe-uninitialized)
   endif()
 endif()
+# Release builds as Debian builds its packages: line tables and symbols (-g1, split off into the
+# package's -dbgsym by CPack), checked libc calls (_FORTIFY_SOURCE), and every symbol bound at
+# start (-z now: no lazy binding on the real-time path's first calls), read-only relocations.
+option(SSLBPINN_HARDENING "Release builds with -g1, _FORTIFY_SOURCE=2 and -z relro -z now" ON)
+if(SSLBPINN_HARDENING)
+  add_compile_options("$<$<CONFIG:Release>:-g1;-U_FORTIFY_SOURCE;-D_FORTIFY_SOURCE=2>")
+  add_link_options(-Wl,-z,relro -Wl,-z,now)
+endif()
 if(SSLBPINN_SANITIZE)
   # GCC's "undefined" leaves out float-cast-overflow (a NaN or out-of-range double converted to int).
   add_compile_options(-fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer
@@ -71,6 +80,8 @@ add_subdirectory(core)
 add_subdirectory(hal)
 add_subdirectory(sim_hal)
 add_subdirectory(firmware)
+# The programs' man pages (the deploy tests check them).
+include(cmake/ManPages.cmake)
 
 if(SSLBPINN_BUILD_TESTS OR SSLBPINN_BUILD_BENCHMARKS OR SSLBPINN_FUZZ)
   enable_testing()
