@@ -2,6 +2,7 @@
 // TanhNet: every derivative against central finite differences; fast products against the
 // explicit reference forms.
 #include <random>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -79,9 +80,9 @@ TEST(TanhNetShapes, ParameterCountsOfThePaper) {
   EXPECT_EQ((TanhNet<2, 2, 7, 3, BiasNode::inside>::kParams), 133);
 }
 
+// The seeds u and w of the products, U(-1, 1).
 template <typename Net>
-void check_fast_products(unsigned seed) {
-  const Sample<Net> s = draw<Net>(seed);
+std::pair<typename Net::Output, typename Net::Output> draw_seeds(unsigned seed) {
   std::mt19937 rng(seed + 100);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   typename Net::Output a, b;
@@ -89,6 +90,13 @@ void check_fast_products(unsigned seed) {
     a(i) = u(rng);
     b(i) = u(rng);
   }
+  return {a, b};
+}
+
+template <typename Net>
+void check_fast_products(unsigned seed) {
+  const Sample<Net> s = draw<Net>(seed);
+  const auto [a, b] = draw_seeds<Net>(seed);
   typename Net::Cache c;
   Net::forward(s.theta, s.x, c);
   typename Net::Theta g;
@@ -115,13 +123,7 @@ void check_fast_products(unsigned seed) {
 template <typename Net>
 void check_split_products(unsigned seed) {
   const Sample<Net> s = draw<Net>(seed);
-  std::mt19937 rng(seed + 100);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  typename Net::Output a, b;
-  for (Eigen::Index i = 0; i < a.size(); ++i) {
-    a(i) = u(rng);
-    b(i) = u(rng);
-  }
+  const auto [a, b] = draw_seeds<Net>(seed);
   typename Net::Cache c;
   Net::forward(s.theta, s.x, c);
   typename Net::Tangent t, tx, tw;

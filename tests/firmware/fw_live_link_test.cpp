@@ -228,8 +228,11 @@ udp_decimation = 10
   EXPECT_LT(std::sqrt(e2 / static_cast<double>(n)), 0.03);
   // The stream ended about 3 s in: a hold, not a stop; the last second stands still.
   const std::vector<double>& last = c.rows.back();
-  for (const auto& r : c.rows)
-    if (r[t] > last[t] - 1.0) EXPECT_EQ(r[qd], last[qd]);
+  for (const auto& r : c.rows) {
+    if (r[t] > last[t] - 1.0) {
+      EXPECT_EQ(r[qd], last[qd]);
+    }
+  }
 
   // The state: every tenth tick, from tick 0 on, with the fields a plotter reads.
   const std::size_t ticks = stats["ticks"].get<std::size_t>();
