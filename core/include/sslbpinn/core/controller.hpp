@@ -19,6 +19,22 @@
 #include "sslbpinn/core/tanh_net.hpp"
 #include "sslbpinn/core/types.hpp"
 
+// The narrow nets' step is flattened (see Controller::step) in optimized builds only: under a
+// sanitizer's instrumentation, or at -O0, flattening multiplies the compile time for nothing.
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define SSLBPINN_NO_FLATTEN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__) || !defined(__OPTIMIZE__)
+#define SSLBPINN_NO_FLATTEN 1
+#endif
+#if defined(SSLBPINN_NO_FLATTEN)
+#define SSLBPINN_FLATTEN
+#else
+#define SSLBPINN_FLATTEN [[gnu::flatten]]
+#endif
+
 namespace sslbpinn::core {
 
 template <int N, BiasNode Bias = BiasNode::appended, TanhKind Tanh = TanhKind::fast, int Width = 7,
@@ -124,7 +140,7 @@ class Controller {
   }
 
  private:
-  [[gnu::flatten]] const VecN& step_flattened(const JointState<N>& m, const DesiredSample<N>& d,
+  SSLBPINN_FLATTEN const VecN& step_flattened(const JointState<N>& m, const DesiredSample<N>& d,
                                               double dt) noexcept {
     return step_body(m, d, dt);
   }
