@@ -104,10 +104,10 @@ class TanhNet {
     Pre z = first(theta).transpose() * c.x_aug;
     activate(z, c, 0);
     for (int j = 1; j < Hidden; ++j) {
-      middle_transposed_times(theta, j, c.phi.col(j - 1), z);
+      z.noalias() = middle(theta, j).transpose() * c.phi.col(j - 1);
       activate(z, c, j);
     }
-    last_transposed_times(theta, c.phi.col(Hidden - 1), c.y);
+    c.y.noalias() = last(theta).transpose() * c.phi.col(Hidden - 1);
     return c.y;
   }
 
@@ -126,8 +126,7 @@ class TanhNet {
     if (j == 0) {
       z.template head<Width>() = first(theta).transpose() * c.x_aug;
     } else {
-      auto head = z.template head<Width>();
-      middle_transposed_times(theta, j, c.phi.col(j - 1), head);
+      z.template head<Width>().noalias() = middle(theta, j).transpose() * c.phi.col(j - 1);
     }
     z.template tail<kPhi - Width>().setZero();
     return z;
@@ -140,7 +139,7 @@ class TanhNet {
   }
   template <typename TV>
   static const Output& output(const TV& theta, Cache& c) noexcept {
-    last_transposed_times(theta, c.phi.col(Hidden - 1), c.y);
+    c.y.noalias() = last(theta).transpose() * c.phi.col(Hidden - 1);
     return c.y;
   }
 
@@ -164,10 +163,10 @@ class TanhNet {
       zdot.noalias() = first(theta).transpose() * t.x_aug;
       if (thetadot != nullptr) zdot.noalias() += first(*thetadot).transpose() * c.x_aug;
     } else {
-      middle_transposed_times(theta, j, t.phi.col(j - 1), zdot);
+      zdot.noalias() = middle(theta, j).transpose() * t.phi.col(j - 1);
       if (thetadot != nullptr) {
         Pre part;
-        middle_transposed_times(*thetadot, j, c.phi.col(j - 1), part);
+        part.noalias() = middle(*thetadot, j).transpose() * c.phi.col(j - 1);
         zdot += part;
       }
     }
@@ -176,10 +175,10 @@ class TanhNet {
   template <typename TV>
   static void tangent_output(const TV& theta, const Cache& c, const std::type_identity_t<TV>* thetadot,
                              Tangent& t) noexcept {
-    last_transposed_times(theta, t.phi.col(Hidden - 1), t.y);
+    t.y.noalias() = last(theta).transpose() * t.phi.col(Hidden - 1);
     if (thetadot != nullptr) {
       Output y_part;
-      last_transposed_times(*thetadot, c.phi.col(Hidden - 1), y_part);
+      y_part.noalias() = last(*thetadot).transpose() * c.phi.col(Hidden - 1);
       t.y += y_part;
     }
   }
@@ -207,9 +206,9 @@ class TanhNet {
       zw.noalias() = first(thetadot).transpose() * c.x_aug;
     } else {
       Pre part;
-      middle_transposed_times(theta, j, tx.phi.col(j - 1), zx);
-      middle_transposed_times(theta, j, tw.phi.col(j - 1), zw);
-      middle_transposed_times(thetadot, j, c.phi.col(j - 1), part);
+      zx.noalias() = middle(theta, j).transpose() * tx.phi.col(j - 1);
+      zw.noalias() = middle(theta, j).transpose() * tw.phi.col(j - 1);
+      part.noalias() = middle(thetadot, j).transpose() * c.phi.col(j - 1);
       zw += part;
     }
     split_activate(zx, zw, c, tx, tw, j);
@@ -217,24 +216,14 @@ class TanhNet {
   template <typename TV>
   static void tangent_split_output(const TV& theta, const Cache& c, const TV& thetadot, Tangent& tx,
                                    Tangent& tw) noexcept {
-    last_transposed_times(theta, tx.phi.col(Hidden - 1), tx.y);
-    last_transposed_times(theta, tw.phi.col(Hidden - 1), tw.y);
+    tx.y.noalias() = last(theta).transpose() * tx.phi.col(Hidden - 1);
+    tw.y.noalias() = last(theta).transpose() * tw.phi.col(Hidden - 1);
     Output y_part;
-    last_transposed_times(thetadot, c.phi.col(Hidden - 1), y_part);
+    y_part.noalias() = last(thetadot).transpose() * c.phi.col(Hidden - 1);
     tw.y += y_part;
   }
 
   // ---- fast products ----
-
-  // z = v_j^T x (a middle layer, j >= 1) and y = v_K^T x.
-  template <typename TV, typename X, typename Z>
-  static void middle_transposed_times(const TV& theta, int j, const X& x, Z& z) noexcept {
-    z.noalias() = middle(theta, j).transpose() * x;
-  }
-  template <typename TV, typename X, typename Y>
-  static void last_transposed_times(const TV& theta, const X& x, Y& y) noexcept {
-    y.noalias() = last(theta).transpose() * x;
-  }
 
   // grad = J^T u (ordinary backprop), written block by block into grad.
   template <typename TV, typename GV>
